@@ -1,0 +1,105 @@
+"""Pure slab logic: bounds from a load histogram, owners, halo choice, packing.
+
+No MPI here: every function takes arrays and returns arrays, so the tests can
+call them directly.  Columns are the cell columns of the global grid; a slab
+is a contiguous range of columns ``[edges[r], edges[r+1])``.
+"""
+import numpy as np
+
+
+def balanced_edges(weights, nranks, min_cols=1):
+    """Column edges that split the load ``weights`` (one per column) evenly.
+
+    Parameters
+    ----------
+    weights : array of float, per-column load (particle count or measured cost)
+    nranks : number of slabs
+    min_cols : fewest columns a slab may have (at least the halo width, so
+        that a halo never has to come from beyond the next slab)
+
+    Returns
+    -------
+    int64 array of nranks + 1 edges, edges[0] = 0, edges[-1] = len(weights),
+    strictly increasing.  With no load at all the columns are split evenly.
+    """
+    weights = np.asarray(weights, float)
+    ncol = len(weights)
+    if nranks * min_cols > ncol:
+        raise ValueError(f"{ncol} cell columns cannot give {nranks} slabs of at least {min_cols} columns "
+                         f"each: the channel is too short for the halo on {nranks} ranks")
+    total = weights.sum()
+    if total <= 0:
+        cum = np.arange(1, ncol + 1, dtype=float)
+        total = float(ncol)
+    else:
+        cum = np.cumsum(weights)
+    edges = np.zeros(nranks + 1, np.int64)
+    edges[-1] = ncol
+    for r in range(1, nranks):
+        # first column whose cumulative load reaches r/nranks of the total
+        e = int(np.searchsorted(cum, total * r / nranks, side="left")) + 1
+        lo = edges[r - 1] + min_cols
+        hi = ncol - (nranks - r) * min_cols
+        edges[r] = min(max(e, lo), hi)
+    return edges
+
+
+def imbalance(loads):
+    """Load imbalance max/mean (1 is perfect); 1 when there is no load."""
+    loads = np.asarray(loads, float)
+    mean = loads.mean()
+    return float(loads.max() / mean) if mean > 0 else 1.0
+
+
+def should_rebalance(loads, threshold, last_imbalance_after=1.0):
+    """Move bounds when the imbalance passes the threshold.
+
+    Hysteresis: only when it is also worse than the imbalance reached right
+    after the previous rebalance by a margin, so bounds that cannot do better
+    (a single dense column, say) are not moved back and forth.
+    """
+    imb = imbalance(loads)
+    return imb > threshold and imb > last_imbalance_after * 1.05
+
+
+def owner_of_columns(cols, edges):
+    """Rank owning each column index (columns clamped to the grid)."""
+    ncol = edges[-1]
+    cols = np.clip(cols, 0, ncol - 1)
+    return np.searchsorted(edges, cols, side="right") - 1
+
+
+def columns(x, x0, cell_size):
+    """Global cell column of each position (not clamped)."""
+    return np.floor((np.asarray(x) - x0) / cell_size).astype(np.int64)
+
+
+def halo_indices(x, lo, hi, width):
+    """Indices of particles within ``width`` of the faces of slab [lo, hi).
+
+    Returns (to_left, to_right): particles with x < lo + width, and with
+    x >= hi - width.  Both are in increasing index order (deterministic).
+    """
+    x = np.asarray(x)
+    return np.flatnonzero(x < lo + width), np.flatnonzero(x >= hi - width)
+
+
+def pack(arrays, idx, shift_x=0.0):
+    """Rows idx of the given 1D float arrays as one contiguous (k, nf) buffer.
+
+    The first array must be x; ``shift_x`` is added to it (periodic wrap).
+    """
+    buf = np.empty((len(idx), len(arrays)))
+    for c, a in enumerate(arrays):
+        buf[:, c] = a[idx]
+    if shift_x:
+        buf[:, 0] += shift_x
+    return buf
+
+
+def unpack(buf, arrays, start):
+    """Write the columns of buf into rows [start, start + k) of the arrays."""
+    k = buf.shape[0]
+    for c, a in enumerate(arrays):
+        a[start:start + k] = buf[:, c]
+    return start + k

@@ -1,0 +1,132 @@
+"""Command line: ``mpisph run | check | warmup | --version``.
+
+Launch in parallel with ``mpiexec -n N python -m mpi4py -m mpisph run SCENE``
+(``-m mpi4py`` makes an uncaught error on one rank abort every rank; the
+driver also aborts all ranks itself when one fails).
+
+Exit codes: 0 success, 2 bad input (scene, options, output folder),
+1 a failure during the run.
+"""
+import argparse
+import os
+import sys
+import time
+
+from . import __version__
+from .scene import SceneError, load
+
+
+def _parser():
+    ap = argparse.ArgumentParser(prog="mpisph", description=__doc__.splitlines()[0])
+    ap.add_argument("--version", action="version", version=f"mpisph {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run a scene")
+    r.add_argument("scene", help="scene TOML file (see cases/)")
+    r.add_argument("--out", help="run folder (default: the scene's output.folder)")
+    r.add_argument("--force", action="store_true", help="replace an existing run folder")
+    c = sub.add_parser("check", help="print particle count, h, c_s, dt, memory and cost without running")
+    c.add_argument("scene")
+    sub.add_parser("warmup", help="compile the numba kernels once (serially) into the cache")
+    return ap
+
+
+def _fail(msg, code=2):
+    sys.stderr.write(f"mpisph: error: {msg}\n")
+    return code
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    if args.cmd == "warmup":
+        return warmup()
+    try:
+        scene = load(args.scene)
+    except SceneError as exc:
+        return _fail(str(exc))
+    if args.cmd == "check":
+        return check(scene)
+    return run(scene, args.out, args.force)
+
+
+def check(scene):
+    from .simulation import estimate
+    e = estimate(scene)
+    print(f"scene            {scene.name} ({scene.path})")
+    print(f"effects          {', '.join(scene.effects)}")
+    print(f"fluid particles  {e['n_fluid']}")
+    print(f"wall particles   {e['n_wall']}")
+    print(f"dx, h            {e['dx']:.4g} m, {e['h']:.4g} m (h/dx = {scene.particles.h_over_dx}, {scene.particles.kernel})")
+    print(f"sound speed      {e['c_s']:.4g} m/s")
+    print(f"first dt         {e['dt']:.3e} s (Courant), about {e['steps']} steps to {scene.time.end_s} s")
+    print(f"memory           about {e['memory_mb']:.1f} MB")
+    print(f"cost             {e['particle_steps']:.3e} particle-steps, about {e['est_seconds_1core'] / 60:.1f} min on one core")
+    return 0
+
+
+def run(scene, out, force):
+    from decomposition.comm import SlabDecomposition, abort_on_error, world
+    from . import output
+    from .simulation import Simulation
+
+    comm = world()
+    folder = out or scene.output.folder
+    err = None
+    if comm.rank == 0:
+        try:
+            output.prepare_folder(folder, force)
+        except output.OutputError as exc:
+            err = str(exc)
+    err = comm.bcast(err, root=0)
+    if err:
+        return _fail(err) if comm.rank == 0 else 2
+
+    def go():
+        factory = lambda *a: SlabDecomposition(comm, *a)
+        sim = Simulation(scene, factory, folder)
+        if comm.rank == 0:
+            output.write_marker(folder, "running", scene=scene.path, ranks=comm.size,
+                                numba_threads=_threads(), particles=sim.n_global)
+            print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
+                  f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}", flush=True)
+        try:
+            last = sim.run()
+        except BaseException:
+            if comm.rank == 0:
+                output.write_marker(folder, "failed", scene=scene.path)
+            raise
+        if comm.rank == 0:
+            output.write_marker(folder, "complete", scene=scene.path, ranks=comm.size, numba_threads=_threads(),
+                                particles=sim.n_global, steps=sim.stepper.step_count, t_end=sim.stepper.t,
+                                wall_seconds=sim.wall_seconds, particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
+                                final=last, timers=sim.timers)
+        return 0
+
+    return abort_on_error(go, comm=comm)
+
+
+def _threads():
+    import numba
+    return numba.get_num_threads()
+
+
+def warmup():
+    """Run a tiny scene so every kernel is compiled into numba's cache."""
+    from .scene import from_dict
+    from .simulation import Simulation
+    from decomposition.comm import SlabDecomposition, world
+    from .effects import EFFECTS
+    t0 = time.perf_counter()
+    for kernel in ("gaussian", "wendland_c2"):
+        scene = from_dict({
+            "effects": list(EFFECTS),
+            "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
+            "particles": {"dx_m": 0.1, "kernel": kernel},
+            "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04},
+            "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45}],
+            "time": {"end_s": 0.001},
+        }, "<warmup>")
+        comm = world()
+        sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+        sim.run(max_steps=2, write=False)
+    print(f"[mpisph] numba kernels compiled and cached in {time.perf_counter() - t0:.1f} s")
+    return 0

@@ -1,0 +1,29 @@
+"""Physical effects: one small module each; a scene names the ones it uses.
+
+Each effect class declares
+
+* ``reads``: the fluid fields it reads from *neighbouring* particles; the
+  halo exchange moves the union of the active effects' ``reads`` and nothing
+  else;
+* ``reads_walls``: whether it needs wall particles near a slab face;
+* ``radius(scene)``: how far it reaches (the halo width is the largest);
+* ``writes``: the arrays it adds to.
+
+and implements some of the hooks that the integrator calls:
+``rates(ctx)`` at every Runge-Kutta stage, ``dt_limit(ctx)`` after the first
+stage of a step.  The step never branches on an effect's name: it loops over
+the hooks the scene's effects provide.
+"""
+from .base import Effect
+from .damping import InitialDamping
+from .gravity import Gravity
+from .lennard_jones import LennardJonesWalls
+from .pressure import Pressure
+from .viscosity import ArtificialViscosity
+
+EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, InitialDamping)}
+
+
+def build(scene):
+    """Effect objects for exactly the effects the scene names, in its order."""
+    return [EFFECTS[name](scene) for name in scene.effects]

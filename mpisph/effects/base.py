@@ -1,0 +1,29 @@
+"""The effect interface (see :mod:`mpisph.effects`)."""
+import math
+
+
+class Effect:
+    name = ""
+    reads = ()          # fluid fields read from neighbours (halo fields)
+    reads_walls = False  # needs the wall particles near slab faces
+    writes = ()         # rate arrays it adds to
+
+    def __init__(self, scene):
+        self.scene = scene
+
+    def radius(self):
+        """Interaction radius (m): how far from a particle this effect reads."""
+        return 0.0
+
+    def rates(self, ctx):
+        """Add this effect's contribution to the rates (one RK stage)."""
+
+    def dt_limit(self, ctx):
+        """Largest stable dt this effect allows (after the first stage)."""
+        return math.inf
+
+    # Hook names the integrator looks for; an effect overrides those it needs.
+    HOOKS = ("rates", "dt_limit")
+
+    def provides(self, hook):
+        return getattr(type(self), hook) is not getattr(Effect, hook)

@@ -1,0 +1,27 @@
+"""Gravity: the body force g of E2, in any direction.
+
+A sloped channel keeps its bed along x and tilts gravity instead:
+g = 9.81 (sin theta, -cos theta) with tan theta = S0.  Slabs then run
+along the channel axis and depth is measured along y.
+"""
+from .base import Effect
+from ..jit import pjit, prange
+
+
+@pjit
+def add_gravity(n, gx, gy, ax, ay):
+    for i in prange(n):
+        ax[i] += gx
+        ay[i] += gy
+
+
+class Gravity(Effect):
+    name = "gravity"
+    writes = ("ax", "ay")
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.gx, self.gy = scene.physics.gravity_m_s2
+
+    def rates(self, ctx):
+        add_gravity(ctx.fluid.n_owned, self.gx, self.gy, ctx.fluid.ax, ctx.fluid.ay)

@@ -1,0 +1,31 @@
+"""Pressure: E3 Tait equation of state, E1 continuity, pressure term of E2."""
+from ..kernels import integrate, pairs
+from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
+from .base import Effect
+
+
+class Pressure(Effect):
+    name = "pressure"
+    reads = ("x", "y", "vx", "vy", "rho", "mass")
+    writes = ("drho", "ax", "ay", "p")
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.kernel = KERNELS[scene.particles.kernel]
+        self.h = scene.h
+        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        self.rho0 = scene.particles.rho0_kg_m3
+        self.gamma = scene.physics.gamma
+        self.b = self.rho0 * scene.c_s ** 2 / self.gamma   # E3: B = rho0 c_s^2 / gamma
+
+    def radius(self):
+        return self.support
+
+    def rates(self, ctx):
+        f, g = ctx.fluid, ctx.grid
+        # E3 on owned and halo particles: the halo carries rho, not p
+        integrate.tait_pressure(f.n_total, f.rho, self.rho0, self.b, self.gamma, f.p)
+        pairs.continuity_pressure(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.p, f.mass,
+                                  g.x0, g.y0, g.inv_cs, g.nx, g.ny, ctx.cell_start, ctx.order,
+                                  self.h, self.kernel, self.support,
+                                  f.drho, f.ax, f.ay)

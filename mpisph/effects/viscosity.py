@@ -1,0 +1,42 @@
+"""Artificial viscosity: E4-E5 (Monaghan), the only turbulence model used."""
+import math
+
+import numpy as np
+
+from ..kernels import pairs
+from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
+from .base import Effect
+
+
+class ArtificialViscosity(Effect):
+    name = "artificial_viscosity"
+    reads = ("x", "y", "vx", "vy", "rho", "mass")
+    writes = ("ax", "ay", "mu_max")
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.kernel = KERNELS[scene.particles.kernel]
+        self.h = scene.h
+        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        ph = scene.physics
+        self.alpha, self.beta, self.gamma = ph.alpha, ph.beta, ph.gamma
+        self.c_s = scene.c_s
+        self.rho0 = scene.particles.rho0_kg_m3
+        self.coef = scene.time.viscous_coef
+
+    def radius(self):
+        return self.support
+
+    def rates(self, ctx):
+        f, g = ctx.fluid, ctx.grid
+        pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.mass,
+                                   g.x0, g.y0, g.inv_cs, g.nx, g.ny, ctx.cell_start, ctx.order,
+                                   self.h, self.kernel, self.support,
+                                   self.alpha, self.beta, self.c_s, self.rho0, self.gamma,
+                                   f.ax, f.ay, f.mu_max)
+
+    def dt_limit(self, ctx):
+        # Monaghan's viscous condition: dt <= C h / (c_s + 0.6 (alpha c_s + beta mu_max))
+        n = ctx.fluid.n_owned
+        mu = float(np.max(ctx.fluid.mu_max[:n])) if n else 0.0
+        return self.coef * self.h / (self.c_s + 0.6 * (self.alpha * self.c_s + self.beta * mu))

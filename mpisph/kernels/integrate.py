@@ -1,0 +1,90 @@
+"""Point-wise kernels: equation of state, Runge-Kutta updates, reductions."""
+import math
+
+import numpy as np
+
+from ..jit import jit, pjit, prange
+
+
+@pjit
+def tait_pressure(n, rho, rho0, b, gamma, p):
+    """E3 Tait equation of state: p = B ((rho/rho0)^gamma - 1), B = rho0 c_s^2 / gamma."""
+    for i in prange(n):
+        p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
+
+
+@jit
+def tait_density(p, rho0, b, gamma):
+    """Inverse of E3: the density that gives pressure p."""
+    return rho0 * (1.0 + p / b) ** (1.0 / gamma)
+
+
+@pjit
+def rk_stage(n, a, bw, dt, x0, y0, vx0, vy0, r0,
+             x, y, vx, vy, rho, ax, ay, drho):
+    """One stage of the TVD (Shu-Osher) third-order Runge-Kutta scheme.
+
+    u <- a u0 + bw (u + dt L(u)), with L = (v, a, drho/dt);
+    (a, bw) = (0, 1), (3/4, 1/4), (1/3, 2/3) for the three stages.
+    """
+    for i in prange(n):
+        xn = a * x0[i] + bw * (x[i] + dt * vx[i])
+        yn = a * y0[i] + bw * (y[i] + dt * vy[i])
+        vxn = a * vx0[i] + bw * (vx[i] + dt * ax[i])
+        vyn = a * vy0[i] + bw * (vy[i] + dt * ay[i])
+        rn = a * r0[i] + bw * (rho[i] + dt * drho[i])
+        x[i] = xn
+        y[i] = yn
+        vx[i] = vxn
+        vy[i] = vyn
+        rho[i] = rn
+
+
+@jit
+def max_speed_accel(n, vx, vy, ax, ay):
+    """(max |v|, max |a|) over the first n particles; NaN propagates."""
+    vm = 0.0
+    am = 0.0
+    for i in range(n):
+        v2 = vx[i] * vx[i] + vy[i] * vy[i]
+        a2 = ax[i] * ax[i] + ay[i] * ay[i]
+        if not (v2 <= vm):      # also true for NaN, which then sticks
+            vm = v2
+        if not (a2 <= am):
+            am = a2
+    return math.sqrt(vm), math.sqrt(am)
+
+
+@jit
+def diagnostics(n, x, y, vx, vy, rho, mass):
+    """Sums and extremes for the global diagnostics of one rank.
+
+    Returns (mass, momentum x, momentum y, kinetic energy, max |v|,
+    min rho, max rho, number of non-finite particles).
+    """
+    m = 0.0
+    px = 0.0
+    py = 0.0
+    ke = 0.0
+    vmax = 0.0
+    rmin = np.inf
+    rmax = -np.inf
+    bad = 0
+    for i in range(n):
+        ok = (np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(vx[i])
+              and np.isfinite(vy[i]) and np.isfinite(rho[i]))
+        if not ok:
+            bad += 1
+            continue
+        m += mass[i]
+        px += mass[i] * vx[i]
+        py += mass[i] * vy[i]
+        v2 = vx[i] * vx[i] + vy[i] * vy[i]
+        ke += 0.5 * mass[i] * v2
+        if v2 > vmax:
+            vmax = v2
+        if rho[i] < rmin:
+            rmin = rho[i]
+        if rho[i] > rmax:
+            rmax = rho[i]
+    return m, px, py, ke, math.sqrt(vmax), rmin, rmax, bad

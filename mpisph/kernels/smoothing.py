@@ -1,0 +1,52 @@
+"""Smoothing kernels W(r, h) in 2D and F(r, h) = (1/r) dW/dr.
+
+The gradient is grad_i W_ij = r_ij * F(|r_ij|, h), so pair loops never
+divide by r (no 0/0 for coincident particles).
+
+Kernel ids (used by every pair loop; the branch is the same for all pairs
+and predicts perfectly):
+
+* ``GAUSSIAN`` (METHOD.md section 1, the paper's kernel):
+  W = exp(-(r/h)^2) / (pi h^2), truncated at r = 3h.
+* ``WENDLAND_C2`` (option): W = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h,
+  support 2h.
+"""
+import math
+
+from ..jit import jit
+
+GAUSSIAN = 0
+WENDLAND_C2 = 1
+
+KERNELS = {"gaussian": GAUSSIAN, "wendland_c2": WENDLAND_C2}
+SUPPORT_OVER_H = {GAUSSIAN: 3.0, WENDLAND_C2: 2.0}
+
+
+@jit
+def w(r, h, kernel):
+    """Kernel value W(r, h) (2D), zero beyond the support."""
+    q = r / h
+    if kernel == GAUSSIAN:
+        if q >= 3.0:
+            return 0.0
+        return math.exp(-q * q) / (math.pi * h * h)
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    return 7.0 / (4.0 * math.pi * h * h) * t * t * t * t * (2.0 * q + 1.0)
+
+
+@jit
+def f(r, h, kernel):
+    """(1/r) dW/dr, finite at r = 0; zero beyond the support."""
+    q = r / h
+    if kernel == GAUSSIAN:
+        if q >= 3.0:
+            return 0.0
+        # dW/dr = -2 r / h^2 W
+        return -2.0 * math.exp(-q * q) / (math.pi * h * h * h * h)
+    if q >= 2.0:
+        return 0.0
+    t = 1.0 - 0.5 * q
+    # dW/dr = 7/(4 pi h^2) * (-5 q) t^3 / h
+    return -35.0 / (4.0 * math.pi * h * h * h * h) * t * t * t

@@ -1,0 +1,304 @@
+"""Scenes: TOML files in ``cases/`` read into typed dataclasses.
+
+A scene lists its effects (``effects = [...]``); setup builds exactly those
+effect objects.  Every parameter has a typed default below with a one-line
+comment; SI units are in the key names.  Bad input raises
+:class:`SceneError`, which names the file, the key and what is allowed; the
+CLI turns it into one line on stderr and exit code 2, before anything is
+written.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+class SceneError(Exception):
+    """A scene file that cannot be used: names the file, the key and what is allowed."""
+
+    def __init__(self, path, key, message):
+        self.path, self.key, self.message = str(path), key, message
+        where = f"{self.path}: key '{key}'" if key else self.path
+        super().__init__(f"{where}: {message}")
+
+
+@dataclass
+class Domain:
+    x_min_m: float = 0.0            # upstream end of the computational box
+    x_max_m: float = 1.0            # downstream end of the computational box
+    y_min_m: float = 0.0            # bottom of the box (below the lowest wall)
+    y_max_m: float = 1.0            # top of the box (splashes above it stay in the top cell row)
+    periodic_x: bool = False        # streamwise-periodic box (x_max wraps to x_min)
+
+
+@dataclass
+class Particles:
+    dx_m: float = 0.1               # fluid particle spacing
+    h_over_dx: float = 1.2          # smoothing length h / dx (the paper does not state it)
+    kernel: str = "gaussian"        # "gaussian" (truncated at 3h, the paper's) or "wendland_c2"
+    rho0_kg_m3: float = 1000.0      # reference density of E3
+
+
+@dataclass
+class Physics:
+    gravity_m_s2: list = field(default_factory=lambda: [0.0, -9.81])  # gravity vector (x along the channel, y up)
+    alpha: float = 0.01             # E4 artificial viscosity alpha (paper: 0.01)
+    beta: float = 0.0               # E4 artificial viscosity beta (paper: 0)
+    gamma: float = 7.0              # E3 Tait exponent
+    max_speed_m_s: float = 1.0      # largest flow speed expected; sets c_s
+    sound_speed_factor: float = 10.0  # c_s = factor * max_speed_m_s (>= 10 keeps |drho/rho| < 1 %)
+    damping_time_s: float = 1.0     # initial_damping: relaxation lasts from t = 0 to this time
+    damping_tau_s: float = 0.05     # initial_damping: time scale tau of a = -(1 - t/t_d) v / tau
+
+
+@dataclass
+class Walls:
+    dxc_m: float = 0.04             # wall particle spacing (paper: 0.04 m for dx = 0.1 m)
+    r0_over_dx: float = 1.0         # E6 range r0 / dx (paper: r0 = dx)
+    d0_m2_s2: float = 10.0          # E6 strength d0, of the order of g H (paper: 10)
+    p1: float = 4.0                 # E6 repulsive exponent
+    p2: float = 2.0                 # E6 attractive exponent
+    r_floor_over_r0: float = 0.02   # E6 evaluated at max(r, r_floor): finite force as r -> 0
+    segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
+
+
+@dataclass
+class FluidBlock:
+    x_min_m: float = 0.0            # block extent; particles at cell centres of a dx lattice
+    x_max_m: float = 0.0
+    y_min_m: float = 0.0
+    y_max_m: float = 0.0            # free surface of the block (hydrostatic density below it)
+    vx_m_s: float = 0.0             # initial velocity
+    vy_m_s: float = 0.0
+
+
+@dataclass
+class Time:
+    end_s: float = 1.0              # simulated end time
+    cfl: float = 0.2                # Courant coefficient: dt <= cfl h / (c_s + |v|max)
+    force_coef: float = 0.25        # force condition: dt <= force_coef sqrt(h / |a|max)
+    viscous_coef: float = 0.4       # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
+    dt_max_s: float = 1.0e-2        # upper bound on dt
+
+
+@dataclass
+class Output:
+    folder: str = "runs/out"        # run folder (relative to the working directory); --out overrides
+    snapshot_interval_s: float = 0.1  # simulated time between particle snapshots (<= 0: only first and last)
+    progress_interval_s: float = 10.0  # wall-clock seconds between progress lines on rank 0
+    fields: list = field(default_factory=lambda: ["x", "y", "vx", "vy", "rho", "p", "id"])  # snapshot fields
+
+
+@dataclass
+class Scene:
+    name: str = "scene"             # a short name, stored in the output
+    description: str = ""           # free text
+    effects: list = field(default_factory=list)  # the effects this scene computes; nothing else runs
+    domain: Domain = field(default_factory=Domain)
+    particles: Particles = field(default_factory=Particles)
+    physics: Physics = field(default_factory=Physics)
+    walls: Walls = field(default_factory=Walls)
+    fluid: list = field(default_factory=list)     # [[fluid]] blocks (FluidBlock)
+    time: Time = field(default_factory=Time)
+    output: Output = field(default_factory=Output)
+    path: str = ""                  # file it was read from (not a key)
+
+    # --- derived quantities -------------------------------------------------
+    @property
+    def h(self):
+        return self.particles.h_over_dx * self.particles.dx_m
+
+    @property
+    def c_s(self):
+        return self.physics.sound_speed_factor * self.physics.max_speed_m_s
+
+    @property
+    def r0(self):
+        return self.walls.r0_over_dx * self.particles.dx_m
+
+    def resolved(self):
+        """Flat {"section.key": value} of every parameter (for HDF5 attributes)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name == "path":
+                continue
+            v = getattr(self, f.name)
+            if dataclasses.is_dataclass(v):
+                for g in dataclasses.fields(v):
+                    out[f"{f.name}.{g.name}"] = getattr(v, g.name)
+            elif f.name == "fluid":
+                out["fluid"] = json.dumps([dataclasses.asdict(b) for b in v])
+            else:
+                out[f.name] = v
+        return out
+
+    def to_json(self):
+        d = dataclasses.asdict(self)
+        d.pop("path")
+        return json.dumps(d, sort_keys=True)
+
+
+SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
+            "walls": Walls, "time": Time, "output": Output}
+TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
+KERNEL_NAMES = ("gaussian", "wendland_c2")
+H_OVER_DX_RANGE = (0.8, 2.5)
+
+
+def _typed(path, key, value, default):
+    """Check a value against the type of its default; ints are accepted as floats."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise SceneError(path, key, f"must be true or false (got {value!r})")
+        return value
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(path, key, f"must be a number (got {value!r})")
+        value = float(value)
+        if not math.isfinite(value):
+            raise SceneError(path, key, f"must be finite (got {value!r})")
+        return value
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise SceneError(path, key, f"must be a string (got {value!r})")
+        return value
+    if isinstance(default, list):
+        if not isinstance(value, list):
+            raise SceneError(path, key, f"must be a list (got {value!r})")
+        return value
+    return value
+
+
+def _section(path, name, cls, table):
+    if not isinstance(table, dict):
+        raise SceneError(path, name, f"must be a table [{name}] (got {table!r})")
+    obj = cls()
+    allowed = [f.name for f in dataclasses.fields(cls)]
+    for key, value in table.items():
+        if key not in allowed:
+            raise SceneError(path, f"{name}.{key}", f"unknown key; allowed in [{name}]: {', '.join(allowed)}")
+        setattr(obj, key, _typed(path, f"{name}.{key}", value, getattr(obj, key)))
+    return obj
+
+
+def _number_list(path, key, value, length):
+    if (not isinstance(value, list) or len(value) != length
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+        raise SceneError(path, key, f"must be a list of {length} finite numbers (got {value!r})")
+    return [float(v) for v in value]
+
+
+def load(path) -> Scene:
+    """Read and validate a scene file; raise :class:`SceneError` on bad input."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot read the scene file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"malformed TOML: {exc}") from None
+    return from_dict(data, path)
+
+
+def from_dict(data, path="<scene>") -> Scene:
+    """Build and validate a :class:`Scene` from a parsed TOML table."""
+    from .effects import EFFECTS  # the registry of effect names
+
+    scene = Scene(path=str(path))
+    for key, value in data.items():
+        if key in SECTIONS:
+            setattr(scene, key, _section(path, key, SECTIONS[key], value))
+        elif key in TOP_KEYS:
+            if key == "fluid":
+                if not isinstance(value, list):
+                    raise SceneError(path, "fluid", "must be an array of tables [[fluid]]")
+                scene.fluid = [_section(path, f"fluid[{i}]", FluidBlock, b) for i, b in enumerate(value)]
+            else:
+                setattr(scene, key, _typed(path, key, value, getattr(scene, key)))
+        else:
+            allowed = sorted(list(TOP_KEYS) + [f"[{s}]" for s in SECTIONS])
+            raise SceneError(path, key, f"unknown key; allowed at top level: {', '.join(allowed)}")
+    validate(scene, path)
+    return scene
+
+
+def validate(scene: Scene, path):
+    """Physical and logical checks that the types alone do not catch."""
+    effects = scene.effects
+    from .effects import EFFECTS
+    if not effects:
+        raise SceneError(path, "effects", f"must list at least one effect; known: {', '.join(EFFECTS)}")
+    for e in effects:
+        if not isinstance(e, str) or e not in EFFECTS:
+            raise SceneError(path, "effects", f"unknown effect {e!r}; known: {', '.join(EFFECTS)}")
+    if len(set(effects)) != len(effects):
+        raise SceneError(path, "effects", "lists an effect twice")
+    p, w, d, ph, t = scene.particles, scene.walls, scene.domain, scene.physics, scene.time
+    if not p.dx_m > 0:
+        raise SceneError(path, "particles.dx_m", f"must be > 0 (got {p.dx_m})")
+    lo, hi = H_OVER_DX_RANGE
+    if not lo <= p.h_over_dx <= hi:
+        raise SceneError(path, "particles.h_over_dx", f"must lie in [{lo}, {hi}] (got {p.h_over_dx})")
+    if p.kernel not in KERNEL_NAMES:
+        raise SceneError(path, "particles.kernel", f"unknown kernel {p.kernel!r}; allowed: {', '.join(KERNEL_NAMES)}")
+    if not p.rho0_kg_m3 > 0:
+        raise SceneError(path, "particles.rho0_kg_m3", f"must be > 0 (got {p.rho0_kg_m3})")
+    if not (w.dxc_m > 0 and w.dxc_m < p.dx_m):
+        raise SceneError(path, "walls.dxc_m", f"must satisfy 0 < dxc_m < particles.dx_m = {p.dx_m} (got {w.dxc_m})")
+    for key in ("r0_over_dx", "d0_m2_s2"):
+        if not getattr(w, key) > 0:
+            raise SceneError(path, f"walls.{key}", f"must be > 0 (got {getattr(w, key)})")
+    if not w.p1 > w.p2 > 0:
+        raise SceneError(path, "walls.p1", f"need p1 > p2 > 0 (got p1 = {w.p1}, p2 = {w.p2})")
+    if not 0 < w.r_floor_over_r0 < 1:
+        raise SceneError(path, "walls.r_floor_over_r0", f"must lie in (0, 1) (got {w.r_floor_over_r0})")
+    for i, s in enumerate(w.segments):
+        seg = _number_list(path, f"walls.segments[{i}]", s, 4)
+        if seg[0] == seg[2] and seg[1] == seg[3]:
+            raise SceneError(path, f"walls.segments[{i}]", "has zero length")
+        w.segments[i] = seg
+    if not d.x_max_m > d.x_min_m:
+        raise SceneError(path, "domain.x_max_m", f"must be > domain.x_min_m (got {d.x_max_m} <= {d.x_min_m})")
+    if not d.y_max_m > d.y_min_m:
+        raise SceneError(path, "domain.y_max_m", f"must be > domain.y_min_m (got {d.y_max_m} <= {d.y_min_m})")
+    ph.gravity_m_s2 = _number_list(path, "physics.gravity_m_s2", ph.gravity_m_s2, 2)
+    for key in ("alpha", "beta"):
+        if getattr(ph, key) < 0:
+            raise SceneError(path, f"physics.{key}", f"must be >= 0 (got {getattr(ph, key)})")
+    for key in ("damping_time_s", "damping_tau_s"):
+        if not getattr(ph, key) > 0:
+            raise SceneError(path, f"physics.{key}", f"must be > 0 (got {getattr(ph, key)})")
+    if not ph.gamma >= 1:
+        raise SceneError(path, "physics.gamma", f"must be >= 1 (got {ph.gamma})")
+    if not ph.max_speed_m_s > 0:
+        raise SceneError(path, "physics.max_speed_m_s", f"must be > 0 (got {ph.max_speed_m_s})")
+    if not ph.sound_speed_factor >= 1:
+        raise SceneError(path, "physics.sound_speed_factor", f"must be >= 1 (10 or more recommended; got {ph.sound_speed_factor})")
+    for i, b in enumerate(scene.fluid):
+        if not (b.x_max_m > b.x_min_m and b.y_max_m > b.y_min_m):
+            raise SceneError(path, f"fluid[{i}]", "needs x_max_m > x_min_m and y_max_m > y_min_m")
+        if not (d.x_min_m <= b.x_min_m and b.x_max_m <= d.x_max_m and d.y_min_m <= b.y_min_m and b.y_max_m <= d.y_max_m):
+            raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
+    if not t.end_s > 0:
+        raise SceneError(path, "time.end_s", f"must be > 0 (got {t.end_s})")
+    for key in ("cfl", "force_coef", "viscous_coef"):
+        v = getattr(t, key)
+        if not 0 < v <= 1:
+            raise SceneError(path, f"time.{key}", f"must lie in (0, 1] (got {v})")
+    if not t.dt_max_s > 0:
+        raise SceneError(path, "time.dt_max_s", f"must be > 0 (got {t.dt_max_s})")
+    o = scene.output
+    allowed_fields = ("x", "y", "vx", "vy", "rho", "p", "mass", "id")
+    for fname in o.fields:
+        if fname not in allowed_fields:
+            raise SceneError(path, "output.fields", f"unknown field {fname!r}; allowed: {', '.join(allowed_fields)}")
+    if not o.progress_interval_s > 0:
+        raise SceneError(path, "output.progress_interval_s", f"must be > 0 (got {o.progress_interval_s})")
+    if not o.folder:
+        raise SceneError(path, "output.folder", "must not be empty")

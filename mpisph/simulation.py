@@ -1,0 +1,151 @@
+"""Set up a scene and run it: particles, decomposition, effects, output, progress."""
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import effects as effects_mod
+from . import geometry, output
+from .kernels import integrate
+from .particles import Fluid
+from .step import Stepper
+
+HALO_SKIN = 0.1   # halo width = (1 + HALO_SKIN) * largest interaction radius
+
+
+def estimate(scene):
+    """Particle counts, h, c_s, first dt and cost, without running (``mpisph check``)."""
+    p = scene.particles
+    n_fluid = sum(max(1, round((b.x_max_m - b.x_min_m) / p.dx_m)) * max(1, round((b.y_max_m - b.y_min_m) / p.dx_m))
+                  for b in scene.fluid)
+    walls = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m) if scene.walls.segments else None
+    n_wall = walls.n if walls is not None else 0
+    dt = min(scene.time.dt_max_s, scene.time.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s))
+    steps = int(math.ceil(scene.time.end_s / dt))
+    # measured on this machine (2-core Xeon, 1 thread): see scripts/bench.py and docs
+    rate = 1.0e6
+    return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
+                memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0,
+                particle_steps=float(n_fluid) * steps, est_seconds_1core=float(n_fluid) * steps / rate)
+
+
+class Simulation:
+    """One run of a scene on the ranks of ``decomp``'s communicator."""
+
+    def __init__(self, scene, decomp_factory, folder=None, log=sys.stdout):
+        self.scene = scene
+        self.log = log
+        self.effects = effects_mod.build(scene)
+        radius = max([e.radius() for e in self.effects] + [scene.h])
+        dom = scene.domain
+        length = dom.x_max_m - dom.x_min_m
+        if dom.periodic_x:
+            # the period must be a whole number of columns no narrower than the radius
+            ncols = max(1, int(math.floor(length / radius * (1 + 1e-12))))
+        else:
+            ncols = max(1, int(math.ceil(length / radius * (1 - 1e-12))))
+        cell = length / ncols if dom.periodic_x else radius
+        self.decomp = decomp_factory(dom.x_min_m, cell, ncols, (1.0 + HALO_SKIN) * radius, dom.periodic_x)
+        d = self.decomp
+        ph = scene.physics
+        init = geometry.fluid_blocks(scene.fluid, scene.particles.dx_m, scene.particles.rho0_kg_m3,
+                                     scene.c_s, ph.gamma, ph.gravity_m_s2)
+        self.n_global = len(init["x"])
+        self.walls_global = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m)
+        # initial bounds from the particle histogram (identical on every rank)
+        d.balance(np.bincount(np.clip(np.floor((init["x"] - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
+                              minlength=d.ncols).astype(float))
+        mine = d.owns(init["x"])
+        self.fluid = Fluid(int(mine.sum() * 1.5) + 64)
+        self.fluid.set_owned({k: v[mine] for k, v in init.items()})
+        self.timers = {}
+        self.stepper = Stepper(scene, self.effects, d, self.fluid, self.walls_global, self.timers)
+        self.folder = Path(folder) if folder else None
+        self.diag_rows = []
+
+    # ------------------------------------------------------------ diagnostics
+    def diagnostics(self):
+        f = self.fluid
+        m, px, py, ke, vmax, rmin, rmax, bad = integrate.diagnostics(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.mass)
+        d = self.decomp
+        s = d.sum([f.n_owned, m, px, py, ke, bad])
+        return dict(t=self.stepper.t, step=self.stepper.step_count, dt=self.stepper.dt, n=int(s[0]), mass=s[1],
+                    px=s[2], py=s[3], ke=s[4], vmax=d.max(vmax), rho_min=d.min(rmin), rho_max=d.max(rmax),
+                    nonfinite=int(s[5]))
+
+    def gather_state(self):
+        """All particles on rank 0, sorted by id (tests, small runs); None elsewhere."""
+        f, d = self.fluid, self.decomp
+        n = f.n_owned
+        cols = np.stack([f.x[:n], f.y[:n], f.vx[:n], f.vy[:n], f.rho[:n], f.mass[:n], f.id[:n].astype(float)], 1)
+        allrows = d.gatherv(cols) if d.size > 1 else cols
+        if allrows is None:
+            return None
+        allrows = allrows[np.argsort(allrows[:, 6], kind="stable")]
+        names = ("x", "y", "vx", "vy", "rho", "mass", "id")
+        out = {k: allrows[:, i] for i, k in enumerate(names)}
+        out["id"] = out["id"].astype(np.int64)
+        return out
+
+    # ---------------------------------------------------------------- running
+    def run(self, t_end=None, max_steps=None, write=True):
+        """Advance to t_end (default: the scene's); write snapshots and progress."""
+        sc, st, d = self.scene, self.stepper, self.decomp
+        t_end = sc.time.end_s if t_end is None else t_end
+        writer = None
+        if write and self.folder is not None:
+            writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields)
+            writer.write(st.t, st.step_count, self._with_pressure())
+        interval = sc.output.snapshot_interval_s
+        next_snap = st.t + interval if interval > 0 else math.inf
+        wall0 = time.perf_counter()
+        last_print = wall0
+        steps0, psteps = st.step_count, 0.0
+        self.diag_rows.append(self.diagnostics())
+        while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
+            st.step(t_end)
+            psteps += self.n_global_now()
+            if writer is not None and st.t >= next_snap * (1 - 1e-12):
+                writer.write(st.t, st.step_count, self._with_pressure())
+                next_snap += interval
+            now = time.perf_counter()
+            if now - last_print >= sc.output.progress_interval_s:
+                self.diag_rows.append(self.diagnostics())
+                self._progress(now - wall0, st.step_count - steps0, psteps, t_end)
+                last_print = now
+        self.diag_rows.append(self.diagnostics())
+        if writer is not None and writer.index[-1][1] < st.t:
+            writer.write(st.t, st.step_count, self._with_pressure())
+        self.wall_seconds = time.perf_counter() - wall0
+        self.particle_steps = psteps
+        if d.rank == 0 and self.log:
+            self._progress(self.wall_seconds, st.step_count - steps0, psteps, t_end, final=True)
+        return self.diag_rows[-1]
+
+    def n_global_now(self):
+        # the particle count is constant without inflow/outflow; kept as a method for them
+        return self.n_global
+
+    def _with_pressure(self):
+        """Fluid with p filled in for the owned particles (for snapshots)."""
+        f = self.fluid
+        ph = self.scene.physics
+        rho0 = self.scene.particles.rho0_kg_m3
+        integrate.tait_pressure(f.n_owned, f.rho, rho0, rho0 * self.scene.c_s ** 2 / ph.gamma, ph.gamma, f.p)
+        return f
+
+    def _progress(self, wall, steps, psteps, t_end, final=False):
+        if self.decomp.rank != 0 or not self.log:
+            return
+        st = self.stepper
+        sps = steps / wall if wall > 0 else 0.0
+        pps = psteps / wall if wall > 0 else 0.0
+        rate = st.t / wall if wall > 0 else 0.0
+        eta = (t_end - st.t) / rate if rate > 0 else math.inf
+        word = "done" if final else "t"
+        self.log.write(f"[mpisph] {word} {st.t:.4g}/{t_end:.4g} s  step {st.step_count}  dt {st.dt:.3e} s  "
+                       f"{sps:.1f} steps/s  {pps / 1e6:.3f} M particle-steps/s  "
+                       f"{'wall %.1f s' % wall if final else 'ETA %.0f s' % eta}\n")
+        self.log.flush()

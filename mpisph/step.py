@@ -1,0 +1,177 @@
+"""The time step: third-order TVD Runge-Kutta over the scene's effects.
+
+Ties the layers together: at every stage it asks the decomposition for the
+halo, bins owned + halo particles into cells, zeroes the rates and calls the
+``rates`` hook of each active effect; after the first stage it picks the
+global dt from the Courant and force conditions and the effects' own limits.
+Nothing here branches on an effect's name.
+"""
+import math
+import time
+
+import numpy as np
+
+from .kernels import grid as kgrid
+from .kernels import integrate
+from .particles import STATE_FIELDS
+
+# Shu-Osher TVD RK3: u <- a u0 + b (u + dt L(u))
+RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
+
+
+class Grid:
+    """The local cell grid of a rank: its slab's columns plus halo columns."""
+
+    def __init__(self, x0, y0, cell_size, nx, ny):
+        self.x0, self.y0, self.cs = float(x0), float(y0), float(cell_size)
+        self.inv_cs = 1.0 / self.cs
+        self.nx, self.ny = int(nx), int(ny)
+        self.cell_start = np.zeros(self.nx * self.ny + 1, np.int64)
+
+    def bin(self, x, y, ids, n, order):
+        kgrid.bin_particles(x, y, ids, n, self.x0, self.y0, self.inv_cs, self.nx, self.ny,
+                            self.cell_start, order)
+        return self.cell_start
+
+
+class StageContext:
+    """What an effect's hooks see: particles, grid and cell lists."""
+
+    def __init__(self, fluid, walls, grid, wall_start, wall_order):
+        self.fluid, self.walls, self.grid = fluid, walls, grid
+        self.wall_start, self.wall_order = wall_start, wall_order
+        self.cell_start = grid.cell_start
+        self.order = np.zeros(0, np.int64)
+        self.t = 0.0          # time at the start of the current step
+
+
+class Stepper:
+    """Advances fluid particles by one RK3 step with the given effects."""
+
+    def __init__(self, scene, effects, decomp, fluid, walls_global, timers=None):
+        self.scene, self.effects, self.decomp, self.fluid = scene, effects, decomp, fluid
+        self.h = scene.h
+        self.c_s = scene.c_s
+        self.cfl, self.force_coef = scene.time.cfl, scene.time.force_coef
+        self.dt_max = scene.time.dt_max_s
+        self.radius = max([e.radius() for e in effects] + [0.0])
+        # fields read from neighbours: the union over the active effects
+        self.halo_fields = tuple(dict.fromkeys(f for e in effects for f in e.reads))
+        self.needs_walls = any(e.reads_walls for e in effects)
+        self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
+        self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
+        self.walls_global = walls_global
+        self.timers = timers if timers is not None else {}
+        self.t = 0.0
+        self.step_count = 0
+        self.dt = 0.0
+        self.set_bounds()
+
+    def set_bounds(self):
+        """(Re)build the local grid and the wall lists after the slab bounds change."""
+        d, dom = self.decomp, self.scene.domain
+        ny = max(1, int(math.ceil((dom.y_max_m - dom.y_min_m) / d.cs)))
+        self.grid = Grid(d.x0 + d.grid_col_lo * d.cs, dom.y_min_m, d.cs, d.grid_ncols, ny)
+        self.walls = d.select_walls(self.walls_global)
+        self.wall_start = np.zeros(self.grid.nx * self.grid.ny + 1, np.int64)
+        self.wall_order = np.zeros(self.walls.n, np.int64)
+        g = self.grid
+        kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
+                            g.x0, g.y0, g.inv_cs, g.nx, g.ny, self.wall_start, self.wall_order)
+        self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order)
+
+    def _tick(self, name, t0):
+        t1 = time.perf_counter()
+        self.timers[name] = self.timers.get(name, 0.0) + (t1 - t0)
+        return t1
+
+    def reorder(self):
+        """Owned particles in (cell, id) order, so memory access follows space."""
+        f, g = self.fluid, self.grid
+        n = f.n_owned
+        order = np.empty(n, np.int64)
+        g.bin(f.x, f.y, f.id, n, order)
+        f.permute_owned(order)
+
+    def prepare(self):
+        """Migration, reordering and halo: once per step, before the stages."""
+        t0 = time.perf_counter()
+        self.decomp.migrate(self.fluid, STATE_FIELDS)
+        t0 = self._tick("migrate", t0)
+        self.reorder()
+        t0 = self._tick("reorder", t0)
+        self.decomp.build_halo(self.fluid, self.halo_fields)
+        self._tick("halo", t0)
+
+    def evaluate(self):
+        """Rates of all active effects for the current positions (one stage)."""
+        f, ctx = self.fluid, self.ctx
+        t0 = time.perf_counter()
+        if len(ctx.order) < f.n_total:
+            ctx.order = np.zeros(f.capacity, np.int64)
+        self.grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
+        t0 = self._tick("neighbour_search", t0)
+        ctx.t = self.t
+        n = f.n_owned
+        f.ax[:n] = 0.0
+        f.ay[:n] = 0.0
+        f.drho[:n] = 0.0
+        for hook in self.rate_hooks:
+            hook(ctx)
+            t0 = self._tick(hook.__self__.name, t0)
+
+    def choose_dt(self):
+        """Global dt from the first-stage rates (allreduce min)."""
+        f = self.fluid
+        vmax, amax = integrate.max_speed_accel(f.n_owned, f.vx, f.vy, f.ax, f.ay)
+        if not (math.isfinite(vmax) and math.isfinite(amax)):
+            bad = np.flatnonzero(~np.isfinite(f.vx[:f.n_owned] + f.vy[:f.n_owned]
+                                              + f.ax[:f.n_owned] + f.ay[:f.n_owned]))
+            k = bad[0]
+            raise FloatingPointError(
+                f"non-finite velocity or acceleration at step {self.step_count}, t = {self.t:.6g} s: "
+                f"particle id {f.id[k]} at ({f.x[k]:.6g}, {f.y[k]:.6g}) m")
+        dt = min(self.dt_max, self.cfl * self.h / (self.c_s + vmax))
+        if amax > 0:
+            dt = min(dt, self.force_coef * math.sqrt(self.h / amax))
+        for hook in self.dt_hooks:
+            dt = min(dt, hook(self.ctx))
+        dt = self.decomp.min(dt)
+        vmax = self.decomp.max(vmax)
+        skin = self.decomp.width - self.radius
+        if vmax * dt > skin:
+            raise RuntimeError(f"a particle at {vmax:.3g} m/s moves {vmax * dt:.3g} m in one step, more than "
+                               f"the halo skin {skin:.3g} m")
+        return dt
+
+    def step(self, t_end=math.inf):
+        """One full RK3 step; returns dt."""
+        f = self.fluid
+        self.prepare()
+        n = f.n_owned
+        f.x0[:n] = f.x[:n]
+        f.y0[:n] = f.y[:n]
+        f.vx0[:n] = f.vx[:n]
+        f.vy0[:n] = f.vy[:n]
+        f.rho_0[:n] = f.rho[:n]
+        dt = 0.0
+        for s, (a, b) in enumerate(RK3):
+            if s > 0:
+                t0 = time.perf_counter()
+                self.decomp.update_halo(f)
+                self._tick("halo", t0)
+            self.evaluate()
+            if s == 0:
+                t0 = time.perf_counter()
+                dt = self.choose_dt()
+                if self.t + dt > t_end:
+                    dt = max(t_end - self.t, 1e-300)
+                self._tick("dt", t0)
+            t0 = time.perf_counter()
+            integrate.rk_stage(n, a, b, dt, f.x0, f.y0, f.vx0, f.vy0, f.rho_0,
+                               f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)
+            self._tick("integrate", t0)
+        self.t += dt
+        self.step_count += 1
+        self.dt = dt
+        return dt
