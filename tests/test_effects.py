@@ -1,0 +1,63 @@
+"""A scene computes only the effects it names (checked by instrumenting kernels)."""
+import collections
+
+import pytest
+
+from mpisph import effects
+from mpisph.kernels import pairs
+from mpisph.scene import load
+from conftest import CASES, run_scene
+
+PAIR_KERNELS = {"pressure": "continuity_pressure", "artificial_viscosity": "artificial_viscosity",
+                "lennard_jones_walls": "lennard_jones_walls"}
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    calls = collections.Counter()
+    for effect, kname in PAIR_KERNELS.items():
+        original = getattr(pairs, kname)
+
+        def wrapper(*a, _orig=original, _name=kname, **k):
+            calls[_name] += 1
+            return _orig(*a, **k)
+        monkeypatch.setattr(pairs, kname, wrapper)
+    from mpisph.effects import gravity, damping
+    for mod, fname in ((gravity, "add_gravity"), (damping, "add_damping")):
+        original = getattr(mod, fname)
+
+        def wrapper(*a, _orig=original, _name=fname, **k):
+            calls[_name] += 1
+            return _orig(*a, **k)
+        monkeypatch.setattr(mod, fname, wrapper)
+    return calls
+
+
+@pytest.mark.parametrize("left_out", ["artificial_viscosity", "lennard_jones_walls", "gravity", "initial_damping"])
+def test_effect_left_out_is_never_called(counted, left_out):
+    scene = load(CASES / "still_water.toml")
+    scene.effects = [e for e in scene.effects if e != left_out]
+    run_scene(scene, max_steps=3)
+    names = {"gravity": "add_gravity", "initial_damping": "add_damping"}
+    kname = PAIR_KERNELS.get(left_out) or names[left_out]
+    assert counted[kname] == 0
+    # every named effect did run: 3 steps x 3 stages
+    for e in scene.effects:
+        assert counted[PAIR_KERNELS.get(e) or names[e]] == 9
+
+
+def test_halo_fields_are_the_union_of_what_effects_read():
+    scene = load(CASES / "still_water.toml")
+    scene.effects = ["gravity", "lennard_jones_walls"]
+    sim = run_scene(scene, max_steps=1)
+    assert sim.stepper.halo_fields == ()
+    assert sim.decomp.halo_fields == ("x", "y")
+    scene.effects = ["pressure", "gravity"]
+    sim = run_scene(scene, max_steps=1)
+    assert set(sim.stepper.halo_fields) == {"x", "y", "vx", "vy", "rho", "mass"}
+
+
+def test_registry_declares_reads_and_writes():
+    for name, cls in effects.EFFECTS.items():
+        assert cls.name == name and cls.writes
+        assert set(cls.reads) <= {"x", "y", "vx", "vy", "rho", "mass"}

@@ -1,0 +1,106 @@
+"""Scenes: parsing, defaults, and bad input (message, exit code 2, nothing written)."""
+import copy
+import tomllib
+
+import pytest
+
+from mpisph import scene as scn
+from conftest import CASES, cli
+
+BASE = tomllib.loads((CASES / "still_water.toml").read_text())
+
+
+def write(tmp_path, text, name="bad.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def mutate(**changes):
+    d = copy.deepcopy(BASE)
+    for dotted, value in changes.items():
+        node = d
+        keys = dotted.split(".")
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+        node[keys[-1]] = value
+    return d
+
+
+def to_toml(d):
+    import tomli_w
+    return tomli_w.dumps(d)
+
+
+def test_cases_load():
+    for p in sorted(CASES.glob("*.toml")):
+        s = scn.load(p)
+        assert s.effects and s.particles.dx_m > 0
+
+
+def test_defaults_are_typed():
+    s = scn.Scene()
+    assert isinstance(s.particles.dx_m, float) and isinstance(s.domain.periodic_x, bool)
+
+
+BAD = [
+    ("malformed", "effects = [\n", None, "malformed TOML"),
+    ("unknown_key", dict(banana=1), "banana", "unknown key"),
+    ("unknown_section_key", {"particles.dxx_m": 0.1}, "particles.dxx_m", "unknown key"),
+    ("unknown_effect", dict(effects=["pressure", "warp_drive"]), "effects", "unknown effect 'warp_drive'"),
+    ("dx_zero", {"particles.dx_m": 0.0}, "particles.dx_m", "must be > 0"),
+    ("dx_negative", {"particles.dx_m": -0.1}, "particles.dx_m", "must be > 0"),
+    ("dxc_ge_dx", {"walls.dxc_m": 0.05}, "walls.dxc_m", "dxc_m < particles.dx_m"),
+    ("h_over_dx_low", {"particles.h_over_dx": 0.3}, "particles.h_over_dx", "must lie in [0.8, 2.5]"),
+    ("h_over_dx_high", {"particles.h_over_dx": 4.0}, "particles.h_over_dx", "must lie in [0.8, 2.5]"),
+    ("kernel", {"particles.kernel": "cubic"}, "particles.kernel", "allowed: gaussian, wendland_c2"),
+    ("type", {"physics.alpha": "lots"}, "physics.alpha", "must be a number"),
+    ("gravity", {"physics.gravity_m_s2": [0.0]}, "physics.gravity_m_s2", "list of 2"),
+]
+
+
+@pytest.mark.parametrize("name,change,key,words", BAD, ids=[b[0] for b in BAD])
+def test_bad_scene_gives_message_and_exit_2(tmp_path, name, change, key, words):
+    text = change if isinstance(change, str) else to_toml(mutate(**change))
+    path = write(tmp_path, text)
+    out = tmp_path / "run"
+    r = cli(["run", path, "--out", out])
+    assert r.returncode == 2, r.stderr
+    assert str(path) in r.stderr and words in r.stderr
+    if key:
+        assert f"'{key}'" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert not out.exists(), "nothing may be written for a bad scene"
+    with pytest.raises(scn.SceneError):
+        scn.load(path)
+
+
+def test_output_folder_that_cannot_be_made(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    r = cli(["run", CASES / "still_water.toml", "--out", blocker / "sub"])
+    assert r.returncode == 2 and "cannot create the output folder" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_existing_run_folder_needs_force(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("precious")
+    r = cli(["run", CASES / "still_water.toml", "--out", out])
+    assert r.returncode == 2 and "--force" in r.stderr
+    # --force refuses a folder that is not an mpisph run folder
+    r = cli(["run", CASES / "still_water.toml", "--out", out, "--force"])
+    assert r.returncode == 2 and (out / "keep.txt").read_text() == "precious"
+
+
+def test_missing_scene_file(tmp_path):
+    r = cli(["check", tmp_path / "nope.toml"])
+    assert r.returncode == 2 and "nope.toml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_version_and_check():
+    r = cli(["--version"])
+    assert r.returncode == 0 and r.stdout.startswith("mpisph ")
+    r = cli(["check", CASES / "dam_break.toml"])
+    assert r.returncode == 0
+    assert "fluid particles  1250" in r.stdout and "sound speed      44.3 m/s" in r.stdout
