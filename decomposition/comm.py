@@ -179,6 +179,31 @@ class SlabDecomposition:
             if len(rb):
                 fluid.append_owned([rb[:, c] for c in range(ncol - 1)], rb[:, -1].astype(np.int64))
 
+    def redistribute(self, fluid, state_fields):
+        """Send every owned particle to the owner of its column, wherever it is.
+
+        Called after the bounds move (``rebalance``), when a particle may
+        belong to any slab; an all-to-all, so it is kept out of the step.
+        Drops the halo.
+        """
+        n = fluid.n_owned
+        self.wrap(fluid.x[:n])
+        owner = slabs.owner_of_columns(slabs.columns(fluid.x[:n], self.x0, self.cs), self.edges)
+        arrays = [getattr(fluid, f) for f in state_fields]
+        out = []
+        for r in range(self.size):
+            idx = np.flatnonzero(owner == r)
+            out.append((slabs.pack(arrays, idx), fluid.id[idx].copy()))
+        got = self.comm.alltoall(out)     # packed copies: the arrays can be refilled
+        fluid.n_owned = fluid.n_total = 0
+        for buf, ids in got:
+            if len(ids):
+                fluid.append_owned([buf[:, c] for c in range(buf.shape[1])], ids)
+
+    def loads(self, value):
+        """Every rank's load (particle count or step time), on every rank."""
+        return np.array(self.comm.allgather(float(value)))
+
     def _is_left(self, owner):
         """Whether the new owner lies to the left (the short way round if periodic)."""
         if not self.periodic:

@@ -9,7 +9,7 @@ import numpy as np
 from . import effects as effects_mod
 from . import geometry, output
 from .kernels import integrate
-from .particles import Fluid
+from .particles import STATE_FIELDS, Fluid
 from .step import Stepper
 
 HALO_SKIN = 0.1   # halo width = (1 + HALO_SKIN) * largest interaction radius
@@ -64,6 +64,32 @@ class Simulation:
         self.stepper = Stepper(scene, self.effects, d, self.fluid, self.walls_global, self.timers)
         self.folder = Path(folder) if folder else None
         self.diag_rows = []
+        # dynamic load balance: every `rebalance_every` steps, move the bounds
+        # when max/mean of the per-rank particle count passes the threshold
+        self.rebalance_every = 50
+        self.rebalance_threshold = 1.2
+        self.imbalance_after = 1.0
+        self.rebalances = 0
+
+    def maybe_rebalance(self):
+        """Move the slab bounds if the load is out of balance (with hysteresis).
+
+        The load is the owned particle count, which is the same in every run
+        of a scene, so the bounds (and the halo choice) are reproducible.
+        """
+        from decomposition import slabs
+        d, st = self.decomp, self.stepper
+        if d.size == 1 or self.rebalance_every <= 0 or st.step_count % self.rebalance_every:
+            return False
+        loads = d.loads(self.fluid.n_owned)
+        if not slabs.should_rebalance(loads, self.rebalance_threshold, self.imbalance_after):
+            return False
+        d.balance(d.column_counts(self.fluid.x[:self.fluid.n_owned]))
+        d.redistribute(self.fluid, STATE_FIELDS)
+        st.set_bounds()
+        self.imbalance_after = slabs.imbalance(d.loads(self.fluid.n_owned))
+        self.rebalances += 1
+        return True
 
     # ------------------------------------------------------------ diagnostics
     def diagnostics(self):
@@ -106,6 +132,7 @@ class Simulation:
         self.diag_rows.append(self.diagnostics())
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
+            self.maybe_rebalance()
             psteps += self.n_global_now()
             if writer is not None and st.t >= next_snap * (1 - 1e-12):
                 writer.write(st.t, st.step_count, self._with_pressure())

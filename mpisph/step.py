@@ -22,14 +22,15 @@ RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
 class Grid:
     """The local cell grid of a rank: its slab's columns plus halo columns."""
 
-    def __init__(self, x0, y0, cell_size, nx, ny):
-        self.x0, self.y0, self.cs = float(x0), float(y0), float(cell_size)
+    def __init__(self, x0, col0, y0, cell_size, nx, ny):
+        # x0: origin of the global grid; col0: global column of local column 0
+        self.x0, self.col0, self.y0, self.cs = float(x0), int(col0), float(y0), float(cell_size)
         self.inv_cs = 1.0 / self.cs
         self.nx, self.ny = int(nx), int(ny)
         self.cell_start = np.zeros(self.nx * self.ny + 1, np.int64)
 
     def bin(self, x, y, ids, n, order):
-        kgrid.bin_particles(x, y, ids, n, self.x0, self.y0, self.inv_cs, self.nx, self.ny,
+        kgrid.bin_particles(x, y, ids, n, self.x0, self.y0, self.inv_cs, self.col0, self.nx, self.ny,
                             self.cell_start, order)
         return self.cell_start
 
@@ -71,13 +72,13 @@ class Stepper:
         """(Re)build the local grid and the wall lists after the slab bounds change."""
         d, dom = self.decomp, self.scene.domain
         ny = max(1, int(math.ceil((dom.y_max_m - dom.y_min_m) / d.cs)))
-        self.grid = Grid(d.x0 + d.grid_col_lo * d.cs, dom.y_min_m, d.cs, d.grid_ncols, ny)
+        self.grid = Grid(d.x0, d.grid_col_lo, dom.y_min_m, d.cs, d.grid_ncols, ny)
         self.walls = d.select_walls(self.walls_global)
         self.wall_start = np.zeros(self.grid.nx * self.grid.ny + 1, np.int64)
         self.wall_order = np.zeros(self.walls.n, np.int64)
         g = self.grid
         kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
-                            g.x0, g.y0, g.inv_cs, g.nx, g.ny, self.wall_start, self.wall_order)
+                            g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, self.wall_start, self.wall_order)
         self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order)
 
     def _tick(self, name, t0):
@@ -144,10 +145,11 @@ class Stepper:
                                f"the halo skin {skin:.3g} m")
         return dt
 
-    def step(self, t_end=math.inf):
-        """One full RK3 step; returns dt."""
+    def step(self, t_end=math.inf, prepared=False):
+        """One full RK3 step; returns dt.  ``prepared``: prepare() was called already."""
         f = self.fluid
-        self.prepare()
+        if not prepared:
+            self.prepare()
         n = f.n_owned
         f.x0[:n] = f.x[:n]
         f.y0[:n] = f.y[:n]

@@ -89,12 +89,12 @@ def test_bin_particles_finds_every_pair_and_orders_by_id():
     nx, ny = 8, 5
     start = np.zeros(nx * ny + 1, np.int64)
     order = np.zeros(n, np.int64)
-    kgrid.bin_particles(x, y, ids, n, 0.0, 0.0, 1.0 / cs, nx, ny, start, order)
+    kgrid.bin_particles(x, y, ids, n, 0.0, 0.0, 1.0 / cs, 0, nx, ny, start, order)
     assert sorted(order) == list(range(n))
     for c in range(nx * ny):
         cell_ids = ids[order[start[c]:start[c + 1]]]
         assert np.all(np.diff(cell_ids) > 0)
-    cell = kgrid.cell_codes(x, y, n, 0.0, 0.0, 1.0 / cs, nx, ny)
+    cell = kgrid.cell_codes(x, y, n, 0.0, 0.0, 1.0 / cs, 0, nx, ny)
     ix, iy = cell // ny, cell % ny
     for i in range(n):
         d = np.hypot(x - x[i], y - y[i])

@@ -22,6 +22,6 @@ class LennardJonesWalls(Effect):
     def rates(self, ctx):
         f, g, w = ctx.fluid, ctx.grid, ctx.walls
         pairs.lennard_jones_walls(f.n_owned, f.x, f.y, w.x, w.y, w.nx, w.ny,
-                                  g.x0, g.y0, g.inv_cs, g.nx, g.ny, ctx.wall_start, ctx.wall_order,
+                                  g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.wall_start, ctx.wall_order,
                                   self.r0, self.d0, self.p1, self.p2, self.r_floor,
                                   f.ax, f.ay, f.n_wall)

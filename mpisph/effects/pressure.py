@@ -26,6 +26,6 @@ class Pressure(Effect):
         # E3 on owned and halo particles: the halo carries rho, not p
         integrate.tait_pressure(f.n_total, f.rho, self.rho0, self.b, self.gamma, f.p)
         pairs.continuity_pressure(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.p, f.mass,
-                                  g.x0, g.y0, g.inv_cs, g.nx, g.ny, ctx.cell_start, ctx.order,
+                                  g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
                                   self.h, self.kernel, self.support,
                                   f.drho, f.ax, f.ay)

@@ -30,7 +30,7 @@ class ArtificialViscosity(Effect):
     def rates(self, ctx):
         f, g = ctx.fluid, ctx.grid
         pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.mass,
-                                   g.x0, g.y0, g.inv_cs, g.nx, g.ny, ctx.cell_start, ctx.order,
+                                   g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
                                    self.h, self.kernel, self.support,
                                    self.alpha, self.beta, self.c_s, self.rho0, self.gamma,
                                    f.ax, f.ay, f.mu_max)

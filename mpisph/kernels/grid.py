@@ -20,9 +20,15 @@ from ..jit import jit
 
 
 @jit
-def cell_index(x, y, x0, y0, inv_cs, nx, ny):
-    """Clamped (ix, iy) of a point in a grid of nx * ny cells."""
-    ix = int(np.floor((x - x0) * inv_cs))
+def cell_index(x, y, x0, y0, inv_cs, col0, nx, ny):
+    """Clamped local (ix, iy) of a point in a grid of nx * ny cells.
+
+    x0 is the origin of the *global* grid and col0 the global column of local
+    column 0: the column is computed globally, so a particle falls in the same
+    global cell whatever the decomposition (no round-off difference between
+    local origins).
+    """
+    ix = int(np.floor((x - x0) * inv_cs)) - col0
     iy = int(np.floor((y - y0) * inv_cs))
     if ix < 0:
         ix = 0
@@ -36,7 +42,7 @@ def cell_index(x, y, x0, y0, inv_cs, nx, ny):
 
 
 @jit
-def bin_particles(x, y, ids, n, x0, y0, inv_cs, nx, ny, cell_start, order):
+def bin_particles(x, y, ids, n, x0, y0, inv_cs, col0, nx, ny, cell_start, order):
     """Counting sort of particles 0..n-1 by cell, ties broken by global id.
 
     Parameters
@@ -51,7 +57,7 @@ def bin_particles(x, y, ids, n, x0, y0, inv_cs, nx, ny, cell_start, order):
         cell_start[c] = 0
     cell = np.empty(n, np.int64)
     for i in range(n):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, nx, ny)
+        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         c = ix * ny + iy
         cell[i] = c
         cell_start[c + 1] += 1
@@ -78,10 +84,10 @@ def bin_particles(x, y, ids, n, x0, y0, inv_cs, nx, ny, cell_start, order):
 
 
 @jit
-def cell_codes(x, y, n, x0, y0, inv_cs, nx, ny):
+def cell_codes(x, y, n, x0, y0, inv_cs, col0, nx, ny):
     """Cell code of each of the first n particles."""
     out = np.empty(n, np.int64)
     for i in range(n):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, nx, ny)
+        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         out[i] = ix * ny + iy
     return out

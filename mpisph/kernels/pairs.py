@@ -20,7 +20,7 @@ from .smoothing import f as kernel_f
 
 @pjit
 def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
-                        x0, y0, inv_cs, nx, ny, cell_start, order,
+                        x0, y0, inv_cs, col0, nx, ny, cell_start, order,
                         h, kernel, support,
                         drho, ax, ay):
     """E1 continuity and the pressure part of E2 momentum.
@@ -31,7 +31,7 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
     """
     support2 = support * support
     for i in prange(n_owned):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, nx, ny)
+        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         xi = x[i]
         yi = y[i]
         vxi = vx[i]
@@ -71,7 +71,7 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
 
 @pjit
 def artificial_viscosity(n_owned, x, y, vx, vy, rho, mass,
-                         x0, y0, inv_cs, nx, ny, cell_start, order,
+                         x0, y0, inv_cs, col0, nx, ny, cell_start, order,
                          h, kernel, support, alpha, beta, c_s, rho0, gamma,
                          ax, ay, mu_max):
     """E4-E5 Monaghan artificial viscosity, the viscous part of E2.
@@ -85,7 +85,7 @@ def artificial_viscosity(n_owned, x, y, vx, vy, rho, mass,
     eta2 = 0.01 * h * h
     cexp = 0.5 * (gamma - 1.0)
     for i in prange(n_owned):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, nx, ny)
+        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         xi = x[i]
         yi = y[i]
         vxi = vx[i]
@@ -129,7 +129,7 @@ def artificial_viscosity(n_owned, x, y, vx, vy, rho, mass,
 
 @pjit
 def lennard_jones_walls(n_owned, x, y, wx, wy, wnx, wny,
-                        x0, y0, inv_cs, nx, ny, wcell_start, worder,
+                        x0, y0, inv_cs, col0, nx, ny, wcell_start, worder,
                         r0, d0, p1, p2, r_floor,
                         ax, ay, n_wall):
     """E6 Lennard-Jones repulsion of wall particles on fluid particles.
@@ -148,7 +148,7 @@ def lennard_jones_walls(n_owned, x, y, wx, wy, wnx, wny,
     r02 = r0 * r0
     tiny = 1e-9 * r0
     for i in prange(n_owned):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, nx, ny)
+        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         xi = x[i]
         yi = y[i]
         s_ax = 0.0

@@ -1,0 +1,65 @@
+"""Run a scene for a number of steps on COMM_WORLD and save the final state.
+
+Usage: mpiexec -n N python -m mpi4py tests/mpi/run_state.py SCENE STEPS OUT.npz [key=value ...]
+
+key=value overrides scene parameters (section.key=value; "periodic" sets
+domain.periodic_x).  Rank 0 writes the particles sorted by global id, the
+time, dt history and the slab edges seen, for comparison between rank counts.
+"""
+import sys
+
+import numpy as np
+
+from decomposition.comm import SlabDecomposition, abort_on_error, world
+from mpisph.scene import load
+from mpisph.simulation import Simulation
+
+
+def main():
+    path, steps, out = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+    scene = load(path)
+    opts = {}
+    for kv in sys.argv[4:]:
+        k, v = kv.split("=")
+        if k in ("rebalance_every", "rebalance_threshold", "halo_scale", "fail_at_step"):
+            opts[k] = float(v)
+            continue
+        sec, key = k.split(".")
+        cur = getattr(getattr(scene, sec), key)
+        setattr(getattr(scene, sec), key, (v.lower() == "true") if isinstance(cur, bool) else type(cur)(v))
+    comm = world()
+    if "halo_scale" in opts:          # a deliberately wrong halo width, to show the tests catch it
+        import mpisph.simulation as ms
+        ms.HALO_SKIN = opts["halo_scale"] - 1.0
+    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    if "halo_scale" in opts:
+        sim.stepper.radius = 0.0      # and switch off the skin guard that would stop it first
+    sim.rebalance_every = int(opts.get("rebalance_every", 0))
+    sim.rebalance_threshold = opts.get("rebalance_threshold", 1.2)
+    fail_at = int(opts.get("fail_at_step", -1))
+    dts, edges, n_owned = [], [], []
+    halo_ok = True
+    for k in range(steps):
+        if k == fail_at and comm.rank == 1:
+            raise RuntimeError("deliberate failure on rank 1")
+        sim.stepper.prepare()
+        # every halo particle lies within the halo width of this slab's faces
+        f, d = sim.fluid, sim.decomp
+        hx = f.x[f.n_owned:f.n_total]
+        lo, hi = d.x_lo - d.width, d.x_hi + d.width
+        halo_ok &= bool(np.all((hx >= lo) & (hx < hi)))
+        sim.stepper.step(prepared=True)
+        sim.maybe_rebalance()
+        dts.append(sim.stepper.dt)
+        edges.append(tuple(sim.decomp.edges))
+        n_owned.append(comm.allgather(sim.fluid.n_owned))
+    halo_ok = d.all_true(halo_ok)
+    state = sim.gather_state()
+    diag = sim.diagnostics()
+    if comm.rank == 0:
+        np.savez(out, dts=np.array(dts), t=sim.stepper.t, edges=np.array(edges), n_owned=np.array(n_owned),
+                 mass_total=diag["mass"], ke=diag["ke"], halo_ok=halo_ok,
+                 rebalances=sim.rebalances, **state)
+
+
+abort_on_error(main)

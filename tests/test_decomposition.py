@@ -1,0 +1,60 @@
+"""Tier 2: slab logic without MPI (bounds, owners, halo choice, packing)."""
+import numpy as np
+import pytest
+
+from decomposition import slabs
+
+
+def test_balanced_edges_split_load_evenly():
+    w = np.r_[np.full(50, 10.0), np.zeros(50)]
+    e = slabs.balanced_edges(w, 2)
+    assert e[0] == 0 and e[-1] == 100
+    assert abs(w[:e[1]].sum() - w[e[1]:].sum()) <= 10
+
+
+def test_edges_without_load_split_columns_and_respect_min_cols():
+    e = slabs.balanced_edges(np.zeros(12), 3, min_cols=2)
+    assert list(e) == [0, 4, 8, 12]
+    # all the load in one column: slabs still get at least min_cols columns
+    w = np.zeros(30)
+    w[0] = 100
+    e = slabs.balanced_edges(w, 3, min_cols=4)
+    assert np.all(np.diff(e) >= 4)
+
+
+def test_channel_too_short_for_halo_is_an_error():
+    with pytest.raises(ValueError, match="too short for the halo"):
+        slabs.balanced_edges(np.ones(5), 3, min_cols=2)
+
+
+def test_owner_of_columns_clamps_the_ends():
+    e = np.array([0, 4, 10])
+    own = slabs.owner_of_columns(np.array([-3, 0, 3, 4, 9, 15]), e)
+    assert list(own) == [0, 0, 0, 1, 1, 1]
+
+
+def test_halo_indices_pick_particles_near_faces():
+    x = np.array([0.05, 0.5, 0.95, 1.0, 0.2])
+    left, right = slabs.halo_indices(x, 0.0, 1.0, 0.25)
+    assert list(left) == [0, 4] and list(right) == [2, 3]
+
+
+def test_pack_unpack_round_trip_with_shift():
+    rng = np.random.default_rng(0)
+    a, b = rng.random(10), rng.random(10)
+    idx = np.array([7, 1, 3])
+    buf = slabs.pack([a, b], idx, shift_x=5.0)
+    assert buf.flags.c_contiguous and buf.shape == (3, 2)
+    a2, b2 = np.zeros(6), np.zeros(6)
+    end = slabs.unpack(buf, [a2, b2], 2)
+    assert end == 5
+    assert np.array_equal(a2[2:5], a[idx] + 5.0) and np.array_equal(b2[2:5], b[idx])
+
+
+def test_rebalance_hysteresis():
+    assert slabs.imbalance([10, 10]) == 1.0 and slabs.imbalance([0, 0]) == 1.0
+    assert slabs.should_rebalance([15, 5], 1.2)
+    assert not slabs.should_rebalance([11, 9], 1.2)
+    # the last rebalance could only reach 1.45: do not move again for 1.5
+    assert not slabs.should_rebalance([15, 5.7], 1.2, last_imbalance_after=1.45)
+    assert slabs.should_rebalance([19, 1], 1.2, last_imbalance_after=1.45)

@@ -1,0 +1,83 @@
+"""Tier 3: 2-rank runs under mpiexec equal the 1-rank run, particle by particle."""
+import time
+
+import numpy as np
+import pytest
+
+from conftest import CASES, ROOT, mpirun
+
+SCRIPT = ROOT / "tests" / "mpi" / "run_state.py"
+DAM = ["particles.dx_m=0.0125", "walls.dxc_m=0.005"]
+
+
+def state(tmp_path, nranks, scene, steps, *opts, tag=""):
+    out = tmp_path / f"state_{nranks}{tag}.npz"
+    r = mpirun(nranks, [SCRIPT, scene, steps, out, *opts])
+    assert r.returncode == 0, r.stdout + r.stderr
+    return np.load(out)
+
+
+def assert_same(a, b):
+    assert np.array_equal(a["id"], b["id"])
+    for k in ("x", "y", "vx", "vy", "rho", "mass", "dts"):
+        assert np.array_equal(a[k], b[k]), (k, np.abs(a[k] - b[k]).max())
+
+
+@pytest.fixture(scope="module")
+def dam(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("dam")
+    one = state(tmp, 1, CASES / "dam_break.toml", 600, *DAM)
+    two = state(tmp, 2, CASES / "dam_break.toml", 600, *DAM, "rebalance_every=20", "rebalance_threshold=1.05")
+    return one, two
+
+
+def test_dam_break_two_ranks_equal_one_rank_bitwise(dam):
+    one, two = dam
+    assert_same(one, two)
+
+
+def test_migration_and_rebalancing_happened(dam):
+    _, two = dam
+    n = two["n_owned"]
+    assert len(np.unique(n[:, 0])) > 1, "no particle migrated"
+    assert int(two["rebalances"]) >= 1
+    assert len(np.unique(two["edges"], axis=0)) > 1, "bounds never moved"
+
+
+def test_ids_count_mass_conserved(dam):
+    one, two = dam
+    assert np.array_equal(two["id"], np.arange(len(two["id"])))      # none lost, none twice
+    assert np.all(two["n_owned"].sum(axis=1) == len(one["id"]))
+    assert two["mass_total"] == pytest.approx(one["mass"].sum(), rel=1e-14)
+    assert bool(two["halo_ok"])
+
+
+def test_periodic_channel_two_ranks_equal_one_rank(tmp_path):
+    one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300)
+    two = state(tmp_path, 2, CASES / "periodic_channel_small.toml", 300, "rebalance_every=10")
+    assert_same(one, two)
+    # the water crossed the periodic wrap (it runs at 1 m/s for 0.17 s over a 4 m reach: ids moved)
+    assert one["x"].min() >= 0.0 and one["x"].max() < 4.0
+
+
+def test_too_thin_halo_is_caught(tmp_path):
+    one = state(tmp_path, 1, CASES / "dam_break.toml", 150, *DAM)
+    thin = state(tmp_path, 2, CASES / "dam_break.toml", 150, *DAM, "halo_scale=0.5", tag="thin")
+    assert not np.array_equal(one["vx"], thin["vx"])
+
+
+def test_empty_rank(tmp_path):
+    # one particle: rank 1 holds nothing for the whole run
+    scene = ROOT / "tests" / "mpi" / "one_particle.toml"
+    one = state(tmp_path, 1, scene, 100)
+    two = state(tmp_path, 2, scene, 100)
+    assert two["n_owned"][:, 1].max() == 0 or two["n_owned"][:, 0].max() == 0
+    assert_same(one, two)
+
+
+def test_exception_on_one_rank_stops_all_quickly(tmp_path):
+    t0 = time.time()
+    r = mpirun(2, [SCRIPT, CASES / "dam_break.toml", 1000, tmp_path / "x.npz", *DAM, "fail_at_step=5"], timeout=60)
+    assert r.returncode != 0
+    assert "deliberate failure on rank 1" in r.stderr + r.stdout
+    assert time.time() - t0 < 45
