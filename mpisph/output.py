@@ -71,6 +71,13 @@ def write_marker(folder, status, **info):
 
 
 def use_mpio(decomp):
+    """Parallel HDF5 when there are several ranks and h5py has MPI.
+
+    ``MPISPH_PARALLEL_HDF5=0`` forces the gather-to-rank-0 path (tests use it
+    to check that both paths write the same file).
+    """
+    if os.environ.get("MPISPH_PARALLEL_HDF5", "1") == "0":
+        return False
     return decomp.size > 1 and h5py.get_config().mpi
 
 

@@ -1,0 +1,144 @@
+"""Benchmark: particle-steps per second on the dam break (not a test).
+
+    .venv/bin/python scripts/bench.py [--sizes 10000 100000] [--steps 20]
+
+For each size it runs the dam break of cases/dam_break.toml rescaled to about
+that many particles, for a few steps after a warm-up: 1 rank x 1 thread,
+1 rank x 2 threads, and 2 ranks x 1 thread (under mpiexec).  It prints the
+machine, particle-steps/s, neighbour pairs evaluated per second (pairs with
+r < support, counted once per pair loop and per stage), the time of each
+effect, of the neighbour search, of the halo exchange and migration, and the
+bytes sent per step.
+"""
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def dam_scene(n_target, kernel="gaussian"):
+    from mpisph.scene import load
+    sc = load(ROOT / "cases" / "dam_break.toml")
+    a = 0.25
+    dx = a * np.sqrt(2.0 / n_target)
+    sc.particles.dx_m = dx
+    sc.particles.kernel = kernel
+    sc.walls.dxc_m = 0.4 * dx
+    b = sc.fluid[0]
+    b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, a + dx / 2, dx / 2, 2 * a + dx / 2
+    return sc
+
+
+def pair_count(sim):
+    """Pairs (i, j), i owned, with r < support, at the current positions."""
+    from mpisph.kernels.smoothing import KERNELS, SUPPORT_OVER_H
+    f = sim.fluid
+    sc = sim.scene
+    support = SUPPORT_OVER_H[KERNELS[sc.particles.kernel]] * sc.h
+    g = sim.stepper.grid
+    order = np.zeros(f.n_total, np.int64)
+    g.bin(f.x, f.y, f.id, f.n_total, order)
+    from mpisph.kernels.grid import cell_codes
+    cells = cell_codes(f.x, f.y, f.n_owned, g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny)
+    total = 0
+    cs = g.cell_start
+    for i in range(f.n_owned):
+        ix, iy = divmod(int(cells[i]), g.ny)
+        for jx in range(max(ix - 1, 0), min(ix + 2, g.nx)):
+            lo = jx * g.ny + max(iy - 1, 0)
+            hi = jx * g.ny + min(iy + 1, g.ny - 1)
+            j = order[cs[lo]:cs[hi + 1]]
+            d2 = (f.x[j] - f.x[i]) ** 2 + (f.y[j] - f.y[i]) ** 2
+            total += int(np.count_nonzero(d2 < support * support)) - 1
+    return total
+
+
+def run_case(n_target, steps, kernel, comm=None):
+    import numba
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.simulation import Simulation
+    comm = comm or world()
+    sc = dam_scene(n_target, kernel)
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim.rebalance_every = 0
+    for _ in range(3):                        # warm-up (compiled already by the cache)
+        sim.stepper.step()
+    sim.timers.clear()
+    sim.decomp.bytes_sent = 0
+    pairs_local = pair_count(sim)
+    comm.Barrier()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.stepper.step()
+    comm.Barrier()
+    wall = time.perf_counter() - t0
+    pairs = comm.allreduce(pairs_local)
+    n = sim.n_global
+    loops = sum(1 for e in sim.effects if e.name in ("pressure", "artificial_viscosity"))
+    timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
+    return dict(n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
+                psteps=n * steps / wall, pairs_per_s=pairs * 3 * loops * steps / wall,
+                pairs_per_particle=pairs / n, timers_ms={k: 1e3 * v for k, v in timers.items()},
+                bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
+
+
+def show(r):
+    t = r["timers_ms"]
+    comm_ms = t.get("halo", 0) + t.get("migrate", 0)
+    step_ms = 1e3 * r["wall"] / r["steps"]
+    parts = "  ".join(f"{k} {v:.1f}" for k, v in sorted(t.items(), key=lambda kv: -kv[1]))
+    print(f"  {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  {r['kernel']:<11s} "
+          f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
+          f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
+          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
+    print(f"      ms per step: {parts}")
+    sys.stdout.flush()
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[10000, 100000])
+    ap.add_argument("--steps", type=int, default=0, help="steps per run (default: ~2e6 particle-steps)")
+    ap.add_argument("--kernels", nargs="+", default=["gaussian"])
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--json", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        from decomposition.comm import world
+        r = run_case(args.sizes[0], args.steps, args.kernels[0])
+        if world().rank == 0:
+            Path(args.json).write_text(json.dumps(r))
+        return 0
+    import numba
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+    print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}")
+    for n in args.sizes:
+        steps = args.steps or max(3, int(2e6 / n))
+        for kernel in args.kernels:
+            for threads in (1, 2):
+                numba.set_num_threads(threads)
+                show(run_case(n, steps, kernel))
+            numba.set_num_threads(1)
+            out = Path(f"/tmp/mpisph-bench-{os.getpid()}.json")
+            env = dict(os.environ, NUMBA_NUM_THREADS="1")
+            env.setdefault("UCX_TLS", "tcp,sm,self")
+            env.setdefault("HYDRA_LAUNCHER", "fork")
+            subprocess.run(["mpiexec", "-n", "2", sys.executable, "-m", "mpi4py", __file__, "--worker",
+                            "--sizes", str(n), "--steps", str(steps), "--kernels", kernel, "--json", str(out)],
+                           check=True, env=env)
+            show(json.loads(out.read_text()))
+            out.unlink()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
