@@ -137,12 +137,17 @@ class Stepper:
             dt = min(dt, self.force_coef * math.sqrt(self.h / amax))
         for hook in self.dt_hooks:
             dt = min(dt, hook(self.ctx))
-        dt = self.decomp.min(dt)
-        vmax = self.decomp.max(vmax)
+        # Halo skin: the halo lists are chosen once per step, so no particle may
+        # move more than the skin (halo width - interaction radius) during it.
+        # Binding only for particles far faster than the flow; the width does
+        # not depend on the rank count, so neither does dt.
         skin = self.decomp.width - self.radius
-        if vmax * dt > skin:
-            raise RuntimeError(f"a particle at {vmax:.3g} m/s moves {vmax * dt:.3g} m in one step, more than "
-                               f"the halo skin {skin:.3g} m")
+        if vmax > 0 and skin > 0:
+            dt = min(dt, skin / vmax)
+        dt = self.decomp.min(dt)
+        if skin <= 0:
+            raise RuntimeError(f"halo width {self.decomp.width:.3g} m is not larger than the interaction "
+                               f"radius {self.radius:.3g} m")
         return dt
 
     def step(self, t_end=math.inf, prepared=False):

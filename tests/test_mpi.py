@@ -56,7 +56,9 @@ def test_periodic_channel_two_ranks_equal_one_rank(tmp_path):
     one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300)
     two = state(tmp_path, 2, CASES / "periodic_channel_small.toml", 300, "rebalance_every=10")
     assert_same(one, two)
-    # the water crossed the periodic wrap (it runs at 1 m/s for 0.17 s over a 4 m reach: ids moved)
+    # particles crossed the periodic wrap (x_max -> x_min) and positions stay in [0, 4)
+    wrapped = one["x"] < one["x_init"][one["id"]] - 2.0
+    assert wrapped.sum() > 0
     assert one["x"].min() >= 0.0 and one["x"].max() < 4.0
 
 
@@ -72,6 +74,25 @@ def test_empty_rank(tmp_path):
     one = state(tmp_path, 1, scene, 100)
     two = state(tmp_path, 2, scene, 100)
     assert two["n_owned"][:, 1].max() == 0 or two["n_owned"][:, 0].max() == 0
+    assert_same(one, two)
+
+
+def test_rank_becoming_empty(tmp_path):
+    # one particle thrown downstream: it starts on rank 0 and ends on rank 1
+    scene = ROOT / "tests" / "mpi" / "one_particle_moving.toml"
+    one = state(tmp_path, 1, scene, 300)
+    two = state(tmp_path, 2, scene, 300)
+    n = two["n_owned"]
+    assert n[0, 0] == 1 and n[-1, 0] == 0 and n[-1, 1] == 1
+    assert_same(one, two)
+
+
+def test_fast_particle_crossing_a_face(tmp_path):
+    # 60 m/s, 30 times the flow the scene expects: the halo-skin dt limit keeps it correct
+    scene = ROOT / "tests" / "mpi" / "one_particle_moving.toml"
+    one = state(tmp_path, 1, scene, 100, "fluid.vx_m_s=60.0", tag="fast")
+    two = state(tmp_path, 2, scene, 100, "fluid.vx_m_s=60.0", tag="fast")
+    assert two["n_owned"][-1, 1] == 1
     assert_same(one, two)
 
 

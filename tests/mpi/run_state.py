@@ -25,8 +25,10 @@ def main():
             opts[k] = float(v)
             continue
         sec, key = k.split(".")
-        cur = getattr(getattr(scene, sec), key)
-        setattr(getattr(scene, sec), key, (v.lower() == "true") if isinstance(cur, bool) else type(cur)(v))
+        targets = scene.fluid if sec == "fluid" else [getattr(scene, sec)]
+        for obj in targets:
+            cur = getattr(obj, key)
+            setattr(obj, key, (v.lower() == "true") if isinstance(cur, bool) else type(cur)(v))
     comm = world()
     if "halo_scale" in opts:          # a deliberately wrong halo width, to show the tests catch it
         import mpisph.simulation as ms
@@ -38,6 +40,10 @@ def main():
     sim.rebalance_threshold = opts.get("rebalance_threshold", 1.2)
     fail_at = int(opts.get("fail_at_step", -1))
     dts, edges, n_owned = [], [], []
+    x_init = np.zeros(sim.n_global)
+    st0 = sim.gather_state()
+    if comm.rank == 0:
+        x_init[st0["id"]] = st0["x"]
     halo_ok = True
     for k in range(steps):
         if k == fail_at and comm.rank == 1:
@@ -58,7 +64,7 @@ def main():
     diag = sim.diagnostics()
     if comm.rank == 0:
         np.savez(out, dts=np.array(dts), t=sim.stepper.t, edges=np.array(edges), n_owned=np.array(n_owned),
-                 mass_total=diag["mass"], ke=diag["ke"], halo_ok=halo_ok,
+                 mass_total=diag["mass"], ke=diag["ke"], halo_ok=halo_ok, x_init=x_init,
                  rebalances=sim.rebalances, **state)
 
 
