@@ -291,6 +291,10 @@ class SlabDecomposition:
         self.comm.Allreduce(a, out, op=MPI.SUM)
         return out
 
+    def bcast(self, value):
+        """Rank 0's value on every rank."""
+        return self.comm.bcast(value, root=0)
+
     def all_true(self, flag):
         return self.comm.allreduce(bool(flag), op=MPI.LAND)
 

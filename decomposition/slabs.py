@@ -51,15 +51,23 @@ def imbalance(loads):
     return float(loads.max() / mean) if mean > 0 else 1.0
 
 
-def should_rebalance(loads, threshold, last_imbalance_after=1.0):
-    """Move bounds when the imbalance passes the threshold.
+def slab_loads(weights, edges):
+    """Load of each slab for the given column weights."""
+    cum = np.r_[0.0, np.cumsum(np.asarray(weights, float))]
+    return cum[np.asarray(edges)[1:]] - cum[np.asarray(edges)[:-1]]
 
-    Hysteresis: only when it is also worse than the imbalance reached right
-    after the previous rebalance by a margin, so bounds that cannot do better
-    (a single dense column, say) are not moved back and forth.
+
+def should_rebalance(weights, edges, new_edges, threshold, gain=1.05):
+    """Move the bounds to ``new_edges``?
+
+    Only when the current imbalance passes ``threshold`` *and* the new bounds
+    would improve it by the factor ``gain``: this hysteresis keeps bounds that
+    cannot do better (all the load in one column, say) from being moved back
+    and forth at every check.
     """
-    imb = imbalance(loads)
-    return imb > threshold and imb > last_imbalance_after * 1.05
+    now = imbalance(slab_loads(weights, edges))
+    new = imbalance(slab_loads(weights, new_edges))
+    return now > threshold and new * gain < now
 
 
 def owner_of_columns(cols, edges):

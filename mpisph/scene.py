@@ -64,6 +64,21 @@ class Walls:
     p2: float = 2.0                 # E6 attractive exponent
     r_floor_over_r0: float = 0.02   # E6 evaluated at max(r, r_floor): finite force as r -> 0
     segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
+    c_rough: float = 0.0            # friction: E17 roughness coefficient C_rough (dimensionless)
+
+
+@dataclass
+class Inflow:
+    discharge_m2s: float = 1.0      # inflow: unit discharge q (m^2/s per metre of width)
+    depth_m: float = 0.5            # inflow: depth of the injected layers (rounded to whole dx)
+    x_m: float = 0.0                # inflow: x of the inlet (new layers start here)
+    bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
+    controlled_zone_dx: float = 10.0  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
+
+
+@dataclass
+class Outflow:
+    x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
 
 
 @dataclass
@@ -104,6 +119,8 @@ class Scene:
     walls: Walls = field(default_factory=Walls)
     fluid: list = field(default_factory=list)     # [[fluid]] blocks (FluidBlock)
     time: Time = field(default_factory=Time)
+    inflow: Inflow = field(default_factory=Inflow)
+    outflow: Outflow = field(default_factory=Outflow)
     output: Output = field(default_factory=Output)
     path: str = ""                  # file it was read from (not a key)
 
@@ -143,7 +160,7 @@ class Scene:
 
 
 SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
-            "walls": Walls, "time": Time, "output": Output}
+            "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow}
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -285,6 +302,21 @@ def validate(scene: Scene, path):
             raise SceneError(path, f"fluid[{i}]", "needs x_max_m > x_min_m and y_max_m > y_min_m")
         if not (d.x_min_m <= b.x_min_m and b.x_max_m <= d.x_max_m and d.y_min_m <= b.y_min_m and b.y_max_m <= d.y_max_m):
             raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
+    if w.c_rough < 0:
+        raise SceneError(path, "walls.c_rough", f"must be >= 0 (got {w.c_rough})")
+    if "inflow" in effects:
+        c = scene.inflow
+        for key in ("discharge_m2s", "depth_m"):
+            if not getattr(c, key) > 0:
+                raise SceneError(path, f"inflow.{key}", f"must be > 0 (got {getattr(c, key)})")
+        if c.depth_m < 0.5 * p.dx_m:
+            raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
+        if c.controlled_zone_dx < 0:
+            raise SceneError(path, "inflow.controlled_zone_dx", f"must be >= 0 (got {c.controlled_zone_dx})")
+        if not d.x_min_m <= c.x_m < d.x_max_m:
+            raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
+        if d.periodic_x:
+            raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
     if not t.end_s > 0:
         raise SceneError(path, "time.end_s", f"must be > 0 (got {t.end_s})")
     for key in ("cfl", "force_coef", "viscous_coef"):

@@ -62,13 +62,14 @@ class Simulation:
         self.fluid.set_owned({k: v[mine] for k, v in init.items()})
         self.timers = {}
         self.stepper = Stepper(scene, self.effects, d, self.fluid, self.walls_global, self.timers)
+        for e in self.effects:
+            e.attach(self)
         self.folder = Path(folder) if folder else None
         self.diag_rows = []
         # dynamic load balance: every `rebalance_every` steps, move the bounds
         # when max/mean of the per-rank particle count passes the threshold
         self.rebalance_every = 50
         self.rebalance_threshold = 1.2
-        self.imbalance_after = 1.0
         self.rebalances = 0
 
     def maybe_rebalance(self):
@@ -81,13 +82,13 @@ class Simulation:
         d, st = self.decomp, self.stepper
         if d.size == 1 or self.rebalance_every <= 0 or st.step_count % self.rebalance_every:
             return False
-        loads = d.loads(self.fluid.n_owned)
-        if not slabs.should_rebalance(loads, self.rebalance_threshold, self.imbalance_after):
+        weights = d.column_counts(self.fluid.x[:self.fluid.n_owned])
+        new_edges = slabs.balanced_edges(weights, d.size, d.min_cols)
+        if not slabs.should_rebalance(weights, d.edges, new_edges, self.rebalance_threshold):
             return False
-        d.balance(d.column_counts(self.fluid.x[:self.fluid.n_owned]))
+        d.set_edges(new_edges)
         d.redistribute(self.fluid, STATE_FIELDS)
         st.set_bounds()
-        self.imbalance_after = slabs.imbalance(d.loads(self.fluid.n_owned))
         self.rebalances += 1
         return True
 
@@ -99,7 +100,7 @@ class Simulation:
         s = d.sum([f.n_owned, m, px, py, ke, bad])
         return dict(t=self.stepper.t, step=self.stepper.step_count, dt=self.stepper.dt, n=int(s[0]), mass=s[1],
                     px=s[2], py=s[3], ke=s[4], vmax=d.max(vmax), rho_min=d.min(rmin), rho_max=d.max(rmax),
-                    nonfinite=int(s[5]))
+                    nonfinite=int(s[5]), **self.counters())
 
     def gather_state(self):
         """All particles on rank 0, sorted by id (tests, small runs); None elsewhere."""
@@ -128,32 +129,37 @@ class Simulation:
         next_snap = st.t + interval if interval > 0 else math.inf
         wall0 = time.perf_counter()
         last_print = wall0
-        steps0, psteps = st.step_count, 0.0
+        steps0, psteps_local = st.step_count, 0.0
         self.diag_rows.append(self.diagnostics())
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
             self.maybe_rebalance()
-            psteps += self.n_global_now()
+            psteps_local += self.fluid.n_owned
             if writer is not None and st.t >= next_snap * (1 - 1e-12):
                 writer.write(st.t, st.step_count, self._with_pressure())
                 next_snap += interval
             now = time.perf_counter()
-            if now - last_print >= sc.output.progress_interval_s:
+            # rank 0's clock decides (every 10 steps), so that all ranks enter
+            # the collective diagnostics together
+            if st.step_count % 10 == 0 and d.bcast(now - last_print >= sc.output.progress_interval_s):
                 self.diag_rows.append(self.diagnostics())
-                self._progress(now - wall0, st.step_count - steps0, psteps, t_end)
+                self._progress(now - wall0, st.step_count - steps0, float(d.sum([psteps_local])[0]), t_end)
                 last_print = now
         self.diag_rows.append(self.diagnostics())
         if writer is not None and writer.index[-1][1] < st.t:
             writer.write(st.t, st.step_count, self._with_pressure())
         self.wall_seconds = time.perf_counter() - wall0
-        self.particle_steps = psteps
+        self.particle_steps = float(d.sum([psteps_local])[0])
         if d.rank == 0 and self.log:
-            self._progress(self.wall_seconds, st.step_count - steps0, psteps, t_end, final=True)
+            self._progress(self.wall_seconds, st.step_count - steps0, self.particle_steps, t_end, final=True)
         return self.diag_rows[-1]
 
-    def n_global_now(self):
-        # the particle count is constant without inflow/outflow; kept as a method for them
-        return self.n_global
+    def counters(self):
+        """Global counters of the effects (injected, left, ...)."""
+        out = {}
+        for e in self.effects:
+            out.update(e.counters())
+        return out
 
     def _with_pressure(self):
         """Fluid with p filled in for the owned particles (for snapshots)."""

@@ -61,6 +61,8 @@ class Stepper:
         self.needs_walls = any(e.reads_walls for e in effects)
         self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
         self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
+        self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
+        self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
         self.walls_global = walls_global
         self.timers = timers if timers is not None else {}
         self.t = 0.0
@@ -97,6 +99,9 @@ class Stepper:
     def prepare(self):
         """Migration, reordering and halo: once per step, before the stages."""
         t0 = time.perf_counter()
+        for hook in self.begin_hooks:
+            hook(self)
+            t0 = self._tick(hook.__self__.name, t0)
         self.decomp.migrate(self.fluid, STATE_FIELDS)
         t0 = self._tick("migrate", t0)
         self.reorder()
@@ -177,6 +182,8 @@ class Stepper:
             t0 = time.perf_counter()
             integrate.rk_stage(n, a, b, dt, f.x0, f.y0, f.vx0, f.vy0, f.rho_0,
                                f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)
+            for hook in self.constrain_hooks:
+                hook(self.ctx)
             self._tick("integrate", t0)
         self.t += dt
         self.step_count += 1

@@ -53,8 +53,15 @@ def test_pack_unpack_round_trip_with_shift():
 
 def test_rebalance_hysteresis():
     assert slabs.imbalance([10, 10]) == 1.0 and slabs.imbalance([0, 0]) == 1.0
-    assert slabs.should_rebalance([15, 5], 1.2)
-    assert not slabs.should_rebalance([11, 9], 1.2)
-    # the last rebalance could only reach 1.45: do not move again for 1.5
-    assert not slabs.should_rebalance([15, 5.7], 1.2, last_imbalance_after=1.45)
-    assert slabs.should_rebalance([19, 1], 1.2, last_imbalance_after=1.45)
+    w = np.r_[np.full(10, 3.0), np.full(10, 1.0)]
+    now = np.array([0, 10, 20])
+    assert list(slabs.slab_loads(w, now)) == [30.0, 10.0]
+    better = slabs.balanced_edges(w, 2)
+    assert slabs.should_rebalance(w, now, better, 1.2)
+    # below the threshold: stay
+    assert not slabs.should_rebalance(w, now, better, 1.6)
+    # all the load in one column: no bounds do better, so they do not move
+    w1 = np.zeros(20)
+    w1[3] = 100
+    e = slabs.balanced_edges(w1, 2)
+    assert not slabs.should_rebalance(w1, e, slabs.balanced_edges(w1, 2, min_cols=2), 1.2)

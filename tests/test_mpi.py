@@ -27,7 +27,7 @@ def assert_same(a, b):
 def dam(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("dam")
     one = state(tmp, 1, CASES / "dam_break.toml", 600, *DAM)
-    two = state(tmp, 2, CASES / "dam_break.toml", 600, *DAM, "rebalance_every=20", "rebalance_threshold=1.05")
+    two = state(tmp, 2, CASES / "dam_break.toml", 600, *DAM, "rebalance_every=20", "skew=1")
     return one, two
 
 

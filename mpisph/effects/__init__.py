@@ -16,12 +16,16 @@ the hooks the scene's effects provide.
 """
 from .base import Effect
 from .damping import InitialDamping
+from .friction import Friction
+from .inflow import Inflow
+from .outflow import Outflow
 from .gravity import Gravity
 from .lennard_jones import LennardJonesWalls
 from .pressure import Pressure
 from .viscosity import ArtificialViscosity
 
-EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, InitialDamping)}
+EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, Friction,
+                                       Inflow, Outflow, InitialDamping)}
 
 
 def build(scene):

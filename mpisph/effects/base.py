@@ -22,8 +22,21 @@ class Effect:
         """Largest stable dt this effect allows (after the first stage)."""
         return math.inf
 
+    def attach(self, sim):
+        """Called once the simulation has its initial particles."""
+
+    def begin_step(self, stepper):
+        """Add or remove particles (owned only), before migration and halo."""
+
+    def constrain(self, ctx):
+        """Impose values on owned particles after each Runge-Kutta stage."""
+
+    def counters(self):
+        """Global counters this effect keeps (for output and mass balance)."""
+        return {}
+
     # Hook names the integrator looks for; an effect overrides those it needs.
-    HOOKS = ("rates", "dt_limit")
+    HOOKS = ("rates", "dt_limit", "begin_step", "constrain")
 
     def provides(self, hook):
         return getattr(type(self), hook) is not getattr(Effect, hook)

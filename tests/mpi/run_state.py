@@ -12,6 +12,7 @@ import numpy as np
 
 from decomposition.comm import SlabDecomposition, abort_on_error, world
 from mpisph.scene import load
+from mpisph.particles import STATE_FIELDS
 from mpisph.simulation import Simulation
 
 
@@ -21,7 +22,7 @@ def main():
     opts = {}
     for kv in sys.argv[4:]:
         k, v = kv.split("=")
-        if k in ("rebalance_every", "rebalance_threshold", "halo_scale", "fail_at_step"):
+        if k in ("rebalance_every", "rebalance_threshold", "halo_scale", "fail_at_step", "skew"):
             opts[k] = float(v)
             continue
         sec, key = k.split(".")
@@ -36,6 +37,13 @@ def main():
     sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
     if "halo_scale" in opts:
         sim.stepper.radius = 0.0      # and switch off the skin guard that would stop it first
+    if opts.get("skew") and comm.size > 1:
+        # start from bad bounds (rank 0 gets the fewest columns allowed) for the rebalancer to fix
+        d = sim.decomp
+        edges = np.linspace(d.min_cols, d.ncols, comm.size).astype(np.int64)
+        d.set_edges(np.r_[0, edges])
+        d.redistribute(sim.fluid, STATE_FIELDS)
+        sim.stepper.set_bounds()
     sim.rebalance_every = int(opts.get("rebalance_every", 0))
     sim.rebalance_threshold = opts.get("rebalance_threshold", 1.2)
     fail_at = int(opts.get("fail_at_step", -1))
