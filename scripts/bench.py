@@ -38,6 +38,27 @@ def dam_scene(n_target, kernel="gaussian"):
     return sc
 
 
+def channel_scene(n_target, kernel="gaussian"):
+    """A periodic reach of the paper's channel (dx = 0.1 m, depth 2.4 m,
+    friction bed, 1 % slope), as long as it takes to hold n_target particles."""
+    from mpisph.scene import load
+    sc = load(ROOT / "cases" / "periodic_channel_small.toml")
+    dx, depth = 0.1, 2.4
+    length = round(n_target / (depth / dx)) * dx
+    sc.effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
+    sc.particles.dx_m, sc.particles.kernel = dx, kernel
+    sc.walls.dxc_m, sc.walls.c_rough = 0.04, 0.008
+    sc.walls.segments = [[0.0, 0.0, length, 0.0]]
+    sc.domain.x_max_m, sc.domain.y_max_m = length, 6.0
+    sc.physics.max_speed_m_s = 8.0
+    b = sc.fluid[0]
+    b.x_max_m, b.y_min_m, b.y_max_m, b.vx_m_s = length, dx / 2, depth + dx / 2, 6.0
+    return sc
+
+
+CASES = {"dam_break": dam_scene, "channel": channel_scene}
+
+
 def pair_count(sim):
     """Pairs (i, j), i owned, with r < support, at the current positions."""
     from mpisph.kernels.smoothing import KERNELS, SUPPORT_OVER_H
@@ -62,12 +83,12 @@ def pair_count(sim):
     return total
 
 
-def run_case(n_target, steps, kernel, comm=None):
+def run_case(n_target, steps, kernel, comm=None, case="dam_break"):
     import numba
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = comm or world()
-    sc = dam_scene(n_target, kernel)
+    sc = CASES[case](n_target, kernel)
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
     sim.rebalance_every = 0
     for _ in range(3):                        # warm-up (compiled already by the cache)
@@ -85,7 +106,7 @@ def run_case(n_target, steps, kernel, comm=None):
     n = sim.n_global
     loops = sum(1 for e in sim.effects if e.name in ("pressure", "artificial_viscosity"))
     timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
-    return dict(n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
+    return dict(case=case, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
                 psteps=n * steps / wall, pairs_per_s=pairs * 3 * loops * steps / wall,
                 pairs_per_particle=pairs / n, timers_ms={k: 1e3 * v for k, v in timers.items()},
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
@@ -96,7 +117,7 @@ def show(r):
     comm_ms = t.get("halo", 0) + t.get("migrate", 0)
     step_ms = 1e3 * r["wall"] / r["steps"]
     parts = "  ".join(f"{k} {v:.1f}" for k, v in sorted(t.items(), key=lambda kv: -kv[1]))
-    print(f"  {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  {r['kernel']:<11s} "
+    print(f"  {r['case']:<9s} {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  {r['kernel']:<11s} "
           f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
           f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
           f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
@@ -109,33 +130,41 @@ def main():
     ap.add_argument("--sizes", type=int, nargs="+", default=[10000, 100000])
     ap.add_argument("--steps", type=int, default=0, help="steps per run (default: ~2e6 particle-steps)")
     ap.add_argument("--kernels", nargs="+", default=["gaussian"])
+    ap.add_argument("--cases", nargs="+", default=["dam_break"], choices=list(CASES))
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         from decomposition.comm import world
-        r = run_case(args.sizes[0], args.steps, args.kernels[0])
+        r = run_case(args.sizes[0], args.steps, args.kernels[0], case=args.cases[0])
         if world().rank == 0:
             Path(args.json).write_text(json.dumps(r))
         return 0
     import numba
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
     print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}")
-    for n in args.sizes:
-        steps = args.steps or max(3, int(2e6 / n))
-        for kernel in args.kernels:
+    for case, n, kernel in ((c, n, k) for c in args.cases for n in args.sizes for k in args.kernels):
+            steps = args.steps or max(3, int(2e6 / n))
+            base = None
             for threads in (1, 2):
                 numba.set_num_threads(threads)
-                show(run_case(n, steps, kernel))
+                r = run_case(n, steps, kernel, case=case)
+                show(r)
+                base = base or r["wall"]
+                if threads == 2:
+                    print(f"      speed-up 1 rank x 2 threads vs 1 x 1: {base / r['wall']:.2f}")
             numba.set_num_threads(1)
             out = Path(f"/tmp/mpisph-bench-{os.getpid()}.json")
             env = dict(os.environ, NUMBA_NUM_THREADS="1")
             env.setdefault("UCX_TLS", "tcp,sm,self")
             env.setdefault("HYDRA_LAUNCHER", "fork")
             subprocess.run(["mpiexec", "-n", "2", sys.executable, "-m", "mpi4py", __file__, "--worker",
-                            "--sizes", str(n), "--steps", str(steps), "--kernels", kernel, "--json", str(out)],
-                           check=True, env=env)
-            show(json.loads(out.read_text()))
+                            "--sizes", str(n), "--steps", str(steps), "--kernels", kernel, "--cases", case,
+                            "--json", str(out)], check=True, env=env)
+            r = json.loads(out.read_text())
+            show(r)
+            print(f"      speed-up 2 ranks x 1 thread vs 1 x 1: {base / r['wall']:.2f} "
+                  f"(efficiency {50 * base / r['wall']:.0f} %)")
             out.unlink()
     return 0
 
