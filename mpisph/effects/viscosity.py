@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from ..kernels import pairs
+from ..kernels import integrate, pairs
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from .base import Effect
 
@@ -29,11 +29,11 @@ class ArtificialViscosity(Effect):
 
     def rates(self, ctx):
         f, g = ctx.fluid, ctx.grid
-        pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.mass,
+        integrate.sound_speed(f.n_total, f.rho, self.rho0, self.c_s, self.gamma, f.c)
+        pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.c, f.mass,
                                    g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
                                    self.h, self.kernel, self.support,
-                                   self.alpha, self.beta, self.c_s, self.rho0, self.gamma,
-                                   f.ax, f.ay, f.mu_max)
+                                   self.alpha, self.beta, f.ax, f.ay, f.mu_max)
 
     def dt_limit(self, ctx):
         # Monaghan's viscous condition: dt <= C h / (c_s + 0.6 (alpha c_s + beta mu_max))

@@ -13,6 +13,22 @@ def tait_pressure(n, rho, rho0, b, gamma, p):
         p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
 
 
+@pjit
+def tait_pressure_factor(n, rho, rho0, b, gamma, p, pr):
+    """E3 as above, and pr = p / rho^2, the factor of the pressure term of E2."""
+    for i in prange(n):
+        p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
+        pr[i] = p[i] / (rho[i] * rho[i])
+
+
+@pjit
+def sound_speed(n, rho, rho0, c_s, gamma, c):
+    """Local Tait sound speed c = c_s (rho/rho0)^((gamma-1)/2)."""
+    e = 0.5 * (gamma - 1.0)
+    for i in prange(n):
+        c[i] = c_s * (rho[i] / rho0) ** e
+
+
 @jit
 def tait_density(p, rho0, b, gamma):
     """Inverse of E3: the density that gives pressure p."""

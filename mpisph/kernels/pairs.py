@@ -19,7 +19,7 @@ from .smoothing import f as kernel_f
 
 
 @pjit
-def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
+def continuity_pressure(n_owned, x, y, vx, vy, pr, mass,
                         x0, y0, inv_cs, col0, nx, ny, cell_start, order,
                         h, kernel, support,
                         drho, ax, ay):
@@ -27,7 +27,7 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
 
     E1: drho_i/dt = sum_j m_j v_ij . grad_i W_ij
     E2: dv_i/dt  -= sum_j m_j (p_j/rho_j^2 + p_i/rho_i^2) grad_i W_ij
-    with grad_i W_ij = r_ij F(r_ij).
+    with grad_i W_ij = r_ij F(r_ij); pr = p / rho^2 per particle.
     """
     support2 = support * support
     for i in prange(n_owned):
@@ -36,7 +36,7 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
         yi = y[i]
         vxi = vx[i]
         vyi = vy[i]
-        pr_i = p[i] / (rho[i] * rho[i])
+        pr_i = pr[i]
         s_rho = 0.0
         s_ax = 0.0
         s_ay = 0.0
@@ -61,7 +61,7 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
                     # E1
                     s_rho += m_j * ((vxi - vx[j]) * x_ij + (vyi - vy[j]) * y_ij) * f_ij
                     # E2, pressure term
-                    c_ij = m_j * (pr_i + p[j] / (rho[j] * rho[j])) * f_ij
+                    c_ij = m_j * (pr_i + pr[j]) * f_ij
                     s_ax -= c_ij * x_ij
                     s_ay -= c_ij * y_ij
         drho[i] += s_rho
@@ -70,27 +70,26 @@ def continuity_pressure(n_owned, x, y, vx, vy, rho, p, mass,
 
 
 @pjit
-def artificial_viscosity(n_owned, x, y, vx, vy, rho, mass,
+def artificial_viscosity(n_owned, x, y, vx, vy, rho, snd, mass,
                          x0, y0, inv_cs, col0, nx, ny, cell_start, order,
-                         h, kernel, support, alpha, beta, c_s, rho0, gamma,
+                         h, kernel, support, alpha, beta,
                          ax, ay, mu_max):
     """E4-E5 Monaghan artificial viscosity, the viscous part of E2.
 
     Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij when v_ij . r_ij < 0,
     mu_ij = h v_ij . r_ij / (r_ij^2 + (0.1 h)^2); c_ij and rho_ij are pair
-    means, with the Tait sound speed c = c_s (rho/rho0)^((gamma-1)/2).
+    means, with the local Tait sound speed snd (array, see integrate.sound_speed).
     ``mu_max[i]`` receives max_j |mu_ij| for the viscous time-step condition.
     """
     support2 = support * support
     eta2 = 0.01 * h * h
-    cexp = 0.5 * (gamma - 1.0)
     for i in prange(n_owned):
         ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         xi = x[i]
         yi = y[i]
         vxi = vx[i]
         vyi = vy[i]
-        c_i = c_s * (rho[i] / rho0) ** cexp
+        c_i = snd[i]
         s_ax = 0.0
         s_ay = 0.0
         m_max = 0.0
@@ -116,7 +115,7 @@ def artificial_viscosity(n_owned, x, y, vx, vy, rho, mass,
                     mu = h * vr / (r2 + eta2)          # E5
                     if -mu > m_max:
                         m_max = -mu
-                    c_mean = 0.5 * (c_i + c_s * (rho[j] / rho0) ** cexp)
+                    c_mean = 0.5 * (c_i + snd[j])
                     rho_mean = 0.5 * (rho[i] + rho[j])
                     pi_ij = (-alpha * c_mean * mu + beta * mu * mu) / rho_mean   # E4
                     c_ij = mass[j] * pi_ij * kernel_f(math.sqrt(r2), h, kernel)
