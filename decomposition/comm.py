@@ -291,6 +291,12 @@ class SlabDecomposition:
         self.comm.Allreduce(a, out, op=MPI.SUM)
         return out
 
+    def max_array(self, values):
+        a = np.ascontiguousarray(values, np.float64)
+        out = np.empty_like(a)
+        self.comm.Allreduce(a, out, op=MPI.MAX)
+        return out
+
     def bcast(self, value):
         """Rank 0's value on every rank."""
         return self.comm.bcast(value, root=0)

@@ -77,6 +77,16 @@ class Inflow:
 
 
 @dataclass
+class Profiles:
+    interval_s: float = 0.0         # simulated time between profile records (0: no profiles.h5)
+    dx_m: float = 0.5               # station spacing along the axis
+    x_start_m: float = 0.0          # first station's upstream edge
+    x_end_m: float = 1.0            # last station's downstream edge
+    bed_y_m: float = 0.0            # y of the bed (depths and vertical profiles are measured from it)
+    vertical_x_m: list = field(default_factory=list)  # stations with vertical velocity profiles
+
+
+@dataclass
 class Outflow:
     x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
 
@@ -121,6 +131,7 @@ class Scene:
     time: Time = field(default_factory=Time)
     inflow: Inflow = field(default_factory=Inflow)
     outflow: Outflow = field(default_factory=Outflow)
+    profiles: Profiles = field(default_factory=Profiles)
     output: Output = field(default_factory=Output)
     path: str = ""                  # file it was read from (not a key)
 
@@ -160,7 +171,8 @@ class Scene:
 
 
 SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
-            "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow}
+            "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow,
+            "profiles": Profiles}
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -317,6 +329,16 @@ def validate(scene: Scene, path):
             raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
         if d.periodic_x:
             raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+    pr = scene.profiles
+    if pr.interval_s < 0:
+        raise SceneError(path, "profiles.interval_s", f"must be >= 0 (got {pr.interval_s})")
+    if pr.interval_s > 0:
+        if not pr.dx_m > 0:
+            raise SceneError(path, "profiles.dx_m", f"must be > 0 (got {pr.dx_m})")
+        if not pr.x_end_m > pr.x_start_m:
+            raise SceneError(path, "profiles.x_end_m", f"must be > profiles.x_start_m (got {pr.x_end_m})")
+        pr.vertical_x_m = [float(v) for v in _number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
+                                                          len(pr.vertical_x_m))]
     if not t.end_s > 0:
         raise SceneError(path, "time.end_s", f"must be > 0 (got {t.end_s})")
     for key in ("cfl", "force_coef", "viscous_coef"):

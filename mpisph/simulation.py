@@ -128,6 +128,13 @@ class Simulation:
             writer.write(st.t, st.step_count, self._with_pressure())
         interval = sc.output.snapshot_interval_s
         next_snap = st.t + interval if interval > 0 else math.inf
+        prof = None
+        p_int = sc.profiles.interval_s
+        if write and self.folder is not None and p_int > 0:
+            from .profiles import ProfileRecorder
+            prof = ProfileRecorder(self.folder, sc, d)
+            prof.record(st.t, self.fluid)
+        next_prof = st.t + p_int if prof else math.inf
         wall0 = time.perf_counter()
         last_print = wall0
         steps0, psteps_local = st.step_count, 0.0
@@ -139,6 +146,9 @@ class Simulation:
             if writer is not None and st.t >= next_snap * (1 - 1e-12):
                 writer.write(st.t, st.step_count, self._with_pressure())
                 next_snap += interval
+            if prof is not None and st.t >= next_prof * (1 - 1e-12):
+                prof.record(st.t, self.fluid)
+                next_prof += p_int
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together

@@ -1,0 +1,145 @@
+"""Longitudinal profiles along the channel axis, recorded as time series in HDF5.
+
+Stations every ``profiles.dx_m`` (0.5 m default) between ``x_start_m`` and
+``x_end_m``; station k collects the owned fluid particles with x in
+[x_k - dx/2, x_k + dx/2).  Per station and record (2D, per metre of width):
+
+* ``depth``     liquid area / bin length, sum(m / rho) / dx_bin         (m)
+* ``velocity``  depth-mean streamwise velocity, sum(m vx) / sum(m)     (m/s)
+* ``discharge`` sum((m / rho) vx) / dx_bin                              (m^2/s)
+* ``momentum``  sum(m vx) / dx_bin                                      (kg/s per m)
+* ``density``   mean density sum(m) / sum(m / rho)                      (kg/m^3)
+* ``surface``   highest particle + dx/2                                 (m, y)
+* ``froude``    velocity / sqrt(|g_y| depth)                            (1)
+
+Empty stations hold NaN.  A station's particles may live on two ranks, so the
+per-station sums are reduced over all ranks (an allreduce of a few arrays per
+record); then each rank writes the stations whose centre lies in its slab
+(``mpio`` driver, independent writes: an empty slab writes nothing and cannot
+hang the others), or rank 0 writes them all when h5py has no MPI.  Datasets
+have a fixed shape (records x stations, NaN until written), since ``resize``
+is collective and compression needs collective I/O.  The file is closed after
+every record, so a run that dies keeps every record written so far; the root
+attribute ``records`` says how many rows are valid.
+
+Vertical velocity profiles: at each x of ``profiles.vertical_x_m``, the
+particles within dx_bin/2 of x, in layers of one particle spacing from the
+bed: mean vx per layer (``/vertical/<i>/u``, records x layers, and ``z``).
+"""
+import math
+import os
+
+import h5py
+import numpy as np
+
+from .output import _attr, use_mpio
+
+FIELDS = {"depth": "m", "velocity": "m/s", "discharge": "m^2/s", "momentum": "kg/(s m)",
+          "density": "kg/m^3", "surface": "m", "froude": "1"}
+
+
+class ProfileRecorder:
+    def __init__(self, folder, scene, decomp, parallel=None):
+        c = scene.profiles
+        self.decomp = decomp
+        self.path = os.path.join(folder, "profiles.h5")
+        self.dxb = c.dx_m
+        n = max(1, int(round((c.x_end_m - c.x_start_m) / c.dx_m)))
+        self.x0 = c.x_start_m
+        self.x = c.x_start_m + (np.arange(n) + 0.5) * c.dx_m
+        self.bed = c.bed_y_m
+        self.dx = scene.particles.dx_m
+        self.g = abs(scene.physics.gravity_m_s2[1])
+        self.vx_at = list(c.vertical_x_m)
+        self.nz = max(1, int(math.ceil((scene.domain.y_max_m - c.bed_y_m) / self.dx)))
+        self.n_rec = int(math.floor(scene.time.end_s / c.interval_s + 1e-9)) + 2
+        self.count = 0
+        self.mpio = use_mpio(decomp) if parallel is None else parallel
+        attrs = {f"scene.{k}": _attr(v) for k, v in scene.resolved().items()}
+        attrs["scene_json"] = scene.to_json()
+        attrs["records"] = 0
+        def create(h):
+            h.attrs.update(attrs)
+            h.create_dataset("x", data=self.x).attrs["units"] = "m"
+            t = h.create_dataset("time", shape=(self.n_rec,), dtype="f8", fillvalue=np.nan)
+            t.attrs["units"] = "s"
+            for name, unit in FIELDS.items():
+                h.create_dataset(name, shape=(self.n_rec, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
+            for i, xv in enumerate(self.vx_at):
+                g = h.create_group(f"vertical/{i}")
+                g.attrs["x_m"] = xv
+                g.create_dataset("z", data=(np.arange(self.nz) + 0.5) * self.dx).attrs["units"] = "m above the bed"
+                g.create_dataset("u", shape=(self.n_rec, self.nz), dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
+        if self.mpio:
+            with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
+                create(h)
+        elif decomp.rank == 0:
+            with h5py.File(self.path, "w") as h:
+                create(h)
+
+    def _sums(self, fluid):
+        n = fluid.n_owned
+        x, y, vx, rho, m = (getattr(fluid, k)[:n] for k in ("x", "y", "vx", "rho", "mass"))
+        ns = len(self.x)
+        k = np.floor((x - self.x0) / self.dxb).astype(np.int64)
+        inside = (k >= 0) & (k < ns)
+        k, y, vx, rho, m = k[inside], y[inside], vx[inside], rho[inside], m[inside]
+        vol = m / rho
+        sums = np.stack([np.bincount(k, w, minlength=ns) for w in (vol, m, m * vx, vol * vx)])
+        top = np.full(ns, -np.inf)
+        np.maximum.at(top, k, y)
+        vert = []
+        for xv in self.vx_at:
+            sel = np.abs(x - xv) < 0.5 * self.dxb
+            layer = np.clip(np.floor((fluid.y[:n][sel] - self.bed) / self.dx), 0, self.nz - 1).astype(np.int64)
+            vert.append(np.stack([np.bincount(layer, fluid.mass[:n][sel] * fluid.vx[:n][sel], minlength=self.nz),
+                                  np.bincount(layer, fluid.mass[:n][sel], minlength=self.nz)]))
+        return sums, top, vert
+
+    def record(self, t, fluid):
+        d = self.decomp
+        sums, top, vert = self._sums(fluid)
+        flat = np.concatenate([sums.ravel()] + [v.ravel() for v in vert])
+        flat = d.sum(flat)
+        ns = len(self.x)
+        sums = flat[:4 * ns].reshape(4, ns)
+        top = d.max_array(top)
+        vol, m, mvx, volvx = sums
+        with np.errstate(invalid="ignore", divide="ignore"):
+            depth = np.where(vol > 0, vol / self.dxb, np.nan)
+            vel = np.where(m > 0, mvx / m, np.nan)
+            rows = {"depth": depth, "velocity": vel, "discharge": np.where(vol > 0, volvx / self.dxb, np.nan),
+                    "momentum": np.where(m > 0, mvx / self.dxb, np.nan),
+                    "density": np.where(vol > 0, m / vol, np.nan),
+                    "surface": np.where(np.isfinite(top), top + 0.5 * self.dx, np.nan),
+                    "froude": vel / np.sqrt(self.g * depth)}
+            vrows = []
+            off = 4 * ns
+            for _ in self.vx_at:
+                mv, mm = flat[off:off + 2 * self.nz].reshape(2, self.nz)
+                off += 2 * self.nz
+                vrows.append(np.where(mm > 0, mv / mm, np.nan))
+        r = self.count
+        if r >= self.n_rec:
+            return
+        if self.mpio:
+            with h5py.File(self.path, "a", driver="mpio", comm=d.comm) as h:
+                h.attrs["records"] = r + 1
+                if d.rank == 0:
+                    h["time"][r] = t
+                    for i, row in enumerate(vrows):
+                        h[f"vertical/{i}/u"][r, :] = row
+                own = np.flatnonzero(d.owns(self.x))           # the bounds may have moved
+                if len(own):
+                    a, b = own[0], own[-1] + 1                 # a slab's stations are contiguous
+                    for name, row in rows.items():
+                        h[name][r, a:b] = row[a:b]
+        elif d.rank == 0:
+            with h5py.File(self.path, "a") as h:
+                h.attrs["records"] = r + 1
+                h["time"][r] = t
+                for name, row in rows.items():
+                    h[name][r, :] = row
+                for i, row in enumerate(vrows):
+                    h[f"vertical/{i}/u"][r, :] = row
+        self.count += 1

@@ -1,0 +1,89 @@
+"""Longitudinal profiles in HDF5: 1 rank = 2 ranks (mpio) = 2 ranks (gathered), and
+a killed run keeps every record written so far."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import ROOT, mpirun
+
+SCENE = ROOT / "tests" / "channel_tiny.toml"
+NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude")
+
+
+def read(folder):
+    with h5py.File(folder / "profiles.h5", "r") as h:
+        n = int(h.attrs["records"])
+        out = {k: h[k][:n] for k in NAMES}
+        out["time"] = h["time"][:n]
+        out["x"] = h["x"][:]
+        out["u_vertical"] = h["vertical/0/u"][:n]
+        assert h["depth"].attrs["units"] == "m" and h.attrs["scene.name"] == "channel_tiny"
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("prof")
+    res = {}
+    for tag, n, env in (("one", 1, None), ("mpio", 2, None), ("gather", 2, {"MPISPH_PARALLEL_HDF5": "0"})):
+        r = mpirun(n, ["-m", "mpisph", "run", SCENE, "--out", base / tag], env=env)
+        assert r.returncode == 0, r.stdout + r.stderr
+        res[tag] = read(base / tag)
+    return res
+
+
+def test_profiles_same_on_one_and_two_ranks(runs):
+    one = runs["one"]
+    assert len(one["time"]) == 13                    # t = 0, 0.25, ..., 3 s
+    for tag in ("mpio", "gather"):
+        other = runs[tag]
+        assert np.array_equal(one["time"], other["time"])
+        for k in NAMES + ("u_vertical",):
+            a, b = one[k], other[k]
+            assert np.array_equal(np.isnan(a), np.isnan(b)), (tag, k)
+            ok = ~np.isnan(a)
+            assert np.allclose(a[ok], b[ok], rtol=1e-10, atol=1e-12), (tag, k)
+
+
+def test_profiles_describe_the_flow(runs):
+    p = runs["one"]
+    assert np.all(np.isnan(p["depth"][0]))           # the channel starts empty
+    last = p["depth"][-1]
+    wet = ~np.isnan(last)
+    assert wet.sum() > 10
+    # near the inlet the depth is the injected 0.4 m and q is the target 1 m^2/s
+    near = (p["x"] > 1.0) & (p["x"] < 3.0)
+    assert np.nanmean(p["discharge"][-1][near]) == pytest.approx(1.0, rel=0.1)
+    assert np.all(p["froude"][-1][near] > 1.0)       # supercritical, as the case says
+
+
+def test_killed_run_keeps_its_records(tmp_path):
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", UCX_TLS="tcp,sm,self", HYDRA_LAUNCHER="fork")
+    proc = subprocess.Popen(["mpiexec", "-n", "2", sys.executable, "-m", "mpi4py", "-m", "mpisph", "run", SCENE,
+                             "--out", tmp_path / "k"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    path = tmp_path / "k" / "profiles.h5"
+    deadline = time.time() + 120
+    n = 0
+    while time.time() < deadline and n < 3:
+        time.sleep(0.5)
+        try:
+            with h5py.File(path, "r") as h:
+                n = int(h.attrs["records"])
+        except (OSError, KeyError):
+            pass
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert n >= 3, "the run wrote fewer than 3 records in 120 s"
+    with h5py.File(path, "r") as h:
+        k = int(h.attrs["records"])
+        assert k >= n
+        assert np.all(np.isfinite(h["time"][:k]))
+        assert np.all(np.isnan(h["time"][k:]))
+    assert '"status": "running"' in (tmp_path / "k" / "run.json").read_text()
