@@ -87,6 +87,18 @@ class Profiles:
 
 
 @dataclass
+class DensityFilterParams:
+    k_std: float = 2.0              # density_filter: reset densities outside cell mean +- k_std * std
+    period_steps: int = 20          # density_filter: run every this many steps
+
+
+@dataclass
+class HydrostaticReinitParams:
+    period_steps: int = 200         # hydrostatic_reinit: run every this many steps
+    gap_over_dx: float = 2.0        # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
+
+
+@dataclass
 class Outflow:
     x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
 
@@ -132,6 +144,8 @@ class Scene:
     inflow: Inflow = field(default_factory=Inflow)
     outflow: Outflow = field(default_factory=Outflow)
     profiles: Profiles = field(default_factory=Profiles)
+    density_filter: DensityFilterParams = field(default_factory=DensityFilterParams)
+    hydrostatic_reinit: HydrostaticReinitParams = field(default_factory=HydrostaticReinitParams)
     output: Output = field(default_factory=Output)
     path: str = ""                  # file it was read from (not a key)
 
@@ -172,7 +186,8 @@ class Scene:
 
 SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
             "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow,
-            "profiles": Profiles}
+            "profiles": Profiles, "density_filter": DensityFilterParams,
+            "hydrostatic_reinit": HydrostaticReinitParams}
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -183,6 +198,10 @@ def _typed(path, key, value, default):
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise SceneError(path, key, f"must be true or false (got {value!r})")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(path, key, f"must be an integer (got {value!r})")
         return value
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -329,6 +348,13 @@ def validate(scene: Scene, path):
             raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
         if d.periodic_x:
             raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+    for sec in ("density_filter", "hydrostatic_reinit"):
+        if getattr(scene, sec).period_steps < 1:
+            raise SceneError(path, f"{sec}.period_steps", f"must be >= 1 (got {getattr(scene, sec).period_steps})")
+    if not scene.density_filter.k_std > 0:
+        raise SceneError(path, "density_filter.k_std", f"must be > 0 (got {scene.density_filter.k_std})")
+    if not scene.hydrostatic_reinit.gap_over_dx > 0:
+        raise SceneError(path, "hydrostatic_reinit.gap_over_dx", f"must be > 0 (got {scene.hydrostatic_reinit.gap_over_dx})")
     pr = scene.profiles
     if pr.interval_s < 0:
         raise SceneError(path, "profiles.interval_s", f"must be >= 0 (got {pr.interval_s})")

@@ -63,6 +63,7 @@ class Stepper:
         self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
         self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
         self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
+        self.owned_hooks = [e.owned_pass for e in effects if e.provides("owned_pass")]
         self.walls_global = walls_global
         self.timers = timers if timers is not None else {}
         self.t = 0.0
@@ -106,6 +107,9 @@ class Stepper:
         t0 = self._tick("migrate", t0)
         self.reorder()
         t0 = self._tick("reorder", t0)
+        for hook in self.owned_hooks:
+            hook(self)
+            t0 = self._tick(hook.__self__.name, t0)
         self.decomp.build_halo(self.fluid, self.halo_fields)
         self._tick("halo", t0)
 

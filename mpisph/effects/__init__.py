@@ -16,6 +16,7 @@ the hooks the scene's effects provide.
 """
 from .base import Effect
 from .damping import InitialDamping
+from .density import DensityFilter, HydrostaticReinit
 from .friction import Friction
 from .inflow import Inflow
 from .outflow import Outflow
@@ -25,7 +26,7 @@ from .pressure import Pressure
 from .viscosity import ArtificialViscosity
 
 EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, Friction,
-                                       Inflow, Outflow, InitialDamping)}
+                                       DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping)}
 
 
 def build(scene):

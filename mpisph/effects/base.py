@@ -28,6 +28,10 @@ class Effect:
     def begin_step(self, stepper):
         """Add or remove particles (owned only), before migration and halo."""
 
+    def owned_pass(self, stepper):
+        """Change owned particles' values after migration and reordering by
+        cell, before the halo is built (filters, re-initialisation)."""
+
     def constrain(self, ctx):
         """Impose values on owned particles after each Runge-Kutta stage."""
 
@@ -36,7 +40,7 @@ class Effect:
         return {}
 
     # Hook names the integrator looks for; an effect overrides those it needs.
-    HOOKS = ("rates", "dt_limit", "begin_step", "constrain")
+    HOOKS = ("rates", "dt_limit", "begin_step", "owned_pass", "constrain")
 
     def provides(self, hook):
         return getattr(type(self), hook) is not getattr(Effect, hook)
