@@ -53,7 +53,8 @@ def check(scene):
     e = estimate(scene)
     print(f"scene            {scene.name} ({scene.path})")
     print(f"effects          {', '.join(scene.effects)}")
-    print(f"fluid particles  {e['n_fluid']}")
+    full = " (the channel full, at the inflow depth)" if "inflow" in scene.effects else ""
+    print(f"fluid particles  {e['n_fluid']}{full}")
     print(f"wall particles   {e['n_wall']}")
     print(f"dx, h            {e['dx']:.4g} m, {e['h']:.4g} m (h/dx = {scene.particles.h_over_dx}, {scene.particles.kernel})")
     print(f"sound speed      {e['c_s']:.4g} m/s")

@@ -22,6 +22,10 @@ def estimate(scene):
                   for b in scene.fluid)
     walls = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m) if scene.walls.segments else None
     n_wall = walls.n if walls is not None else 0
+    if "inflow" in scene.effects:
+        # a channel that fills: count it full, from the inlet to the outlet at the inflow depth
+        end = min(scene.outflow.x_m, scene.domain.x_max_m)
+        n_fluid = max(n_fluid, int((end - scene.inflow.x_m) * scene.inflow.depth_m / p.dx_m ** 2))
     dt = min(scene.time.dt_max_s, scene.time.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s))
     steps = int(math.ceil(scene.time.end_s / dt))
     # particle-steps/s on one core of this 2-core Xeon, measured by scripts/bench.py
