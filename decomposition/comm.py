@@ -228,7 +228,6 @@ class SlabDecomposition:
         shift_r = -self.period if (self.periodic and self.rank == self.size - 1) else 0.0
         self._send = ((to_l, shift_l), (to_r, shift_r))
         arrays = [getattr(fluid, f) for f in self.halo_fields]
-        ids = np.empty(0)
         bl = np.concatenate([slabs.pack(arrays, to_l, shift_l), fluid.id[to_l].astype(np.float64)[:, None]], 1)
         br = np.concatenate([slabs.pack(arrays, to_r, shift_r), fluid.id[to_r].astype(np.float64)[:, None]], 1)
         ncol = len(arrays) + 1

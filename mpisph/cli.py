@@ -8,7 +8,6 @@ Exit codes: 0 success, 2 bad input (scene, options, output folder),
 1 a failure during the run.
 """
 import argparse
-import os
 import sys
 import time
 

@@ -55,9 +55,6 @@ class Fluid:
         self.id[:n] = fields["id"]
         self.n_owned = self.n_total = n
 
-    def owned(self, name):
-        return getattr(self, name)[:self.n_owned]
-
     def permute_owned(self, perm):
         """Reorder the owned particles (perm: new position -> old index)."""
         n = self.n_owned

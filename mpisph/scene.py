@@ -256,7 +256,6 @@ def load(path) -> Scene:
 
 def from_dict(data, path="<scene>") -> Scene:
     """Build and validate a :class:`Scene` from a parsed TOML table."""
-    from .effects import EFFECTS  # the registry of effect names
 
     scene = Scene(path=str(path))
     for key, value in data.items():

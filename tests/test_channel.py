@@ -71,7 +71,6 @@ def test_friction_slows_the_flow_lennard_jones_alone_does_not():
     """Periodic reach started at 2.5 m/s: with Lennard-Jones walls alone the
     mean velocity grows by g S0 per second (no resistance, as the paper's
     Figure 2); with the friction wall it grows less and less."""
-    from conftest import run_scene
     means = {}
     for name, effects in (("lj", ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls"]),
                           ("friction", ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"])):

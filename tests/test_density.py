@@ -59,7 +59,7 @@ def test_hydrostatic_reset_gives_hydrostatic_pressure_below_the_lowest_surface()
 
 
 def test_filter_and_reinit_in_a_run_keep_masses_and_hydrostatics():
-    from conftest import CASES, run_scene
+    from conftest import CASES
     from mpisph.scene import load
     sc = load(CASES / "still_water.toml")
     sc.effects = sc.effects + ["density_filter", "hydrostatic_reinit"]

@@ -14,7 +14,7 @@ and implements some of the hooks that the integrator calls:
 stage of a step.  The step never branches on an effect's name: it loops over
 the hooks the scene's effects provide.
 """
-from .base import Effect
+from .base import Effect  # noqa: F401  (re-exported for effect modules)
 from .damping import InitialDamping
 from .density import DensityFilter, HydrostaticReinit
 from .friction import Friction

@@ -4,8 +4,6 @@ A particle with x >= ``outflow.x_m`` is removed at the next reordering (the
 start of the next step, before migration).  The effect counts what left, so
 that injected = inside + left holds exactly.
 """
-import numpy as np
-
 from .base import Effect
 
 

@@ -1,6 +1,4 @@
 """Artificial viscosity: E4-E5 (Monaghan), the only turbulence model used."""
-import math
-
 import numpy as np
 
 from ..kernels import integrate, pairs

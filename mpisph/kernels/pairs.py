@@ -11,8 +11,6 @@ global id, so each sum has the same order whatever the decomposition.
 """
 import math
 
-import numpy as np
-
 from ..jit import pjit, prange
 from .grid import cell_index
 from .smoothing import f as kernel_f
