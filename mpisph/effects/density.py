@@ -5,18 +5,19 @@ the reordering by cell, every ``period_steps`` steps; cells and columns lie in
 one slab as a whole, so no halo is involved and the result does not depend on
 the decomposition.
 """
-import numpy as np
-
 from ..kernels import columns
 from .base import Effect
 
 
 def _owned_cells(stepper):
-    """Cell lists of the owned particles (array order = cell order after reorder)."""
-    f, g = stepper.fluid, stepper.grid
-    order = np.empty(f.n_owned, np.int64)
-    start = g.bin(f.x, f.y, f.id, f.n_owned, order)
-    return g, start
+    """Cell starts of the owned particles.
+
+    ``owned_pass`` hooks run right after ``Stepper.reorder``, which binned the
+    owned particles and put them in cell order, so ``grid.cell_start`` indexes
+    the arrays directly; no second binning is needed.
+    """
+    g = stepper.grid
+    return g, g.cell_start
 
 
 class DensityFilter(Effect):
