@@ -64,6 +64,7 @@ class Stepper:
         self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
         self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
         self.owned_hooks = [e.owned_pass for e in effects if e.provides("owned_pass")]
+        self.end_hooks = [e.end_step for e in effects if e.provides("end_step")]
         self.walls_global = walls_global
         self.timers = timers if timers is not None else {}
         self.t = 0.0
@@ -192,4 +193,6 @@ class Stepper:
         self.t += dt
         self.step_count += 1
         self.dt = dt
+        for hook in self.end_hooks:
+            hook(self)
         return dt

@@ -6,7 +6,9 @@ Reads ``profiles.h5`` and the run's ``run.json`` beside it (plain h5py and
 json) and prints the particles and mass injected, inside and left, whether
 injected = inside + left holds, and the mean depth, velocity, discharge and
 Froude number of the downstream reach (the last ``--reach`` fraction of the
-stations) at the last record.
+stations) at the last record.  ``--series K`` adds a table, every K-th record,
+of the channel's mean velocity (momentum / mass over all wet stations), its
+water volume, and the downstream reach's depth and velocity.
 """
 import argparse
 import json
@@ -17,7 +19,7 @@ import h5py
 import numpy as np
 
 
-def main(path, reach=0.2):
+def main(path, reach=0.2, series=0):
     path = Path(path)
     try:
         with h5py.File(path, "r") as h:
@@ -25,6 +27,7 @@ def main(path, reach=0.2):
             t = h["time"][:n]
             x = h["x"][:]
             last = {k: h[k][n - 1] for k in ("depth", "velocity", "discharge", "froude")} if n else None
+            hist = {k: h[k][:n] for k in ("depth", "velocity", "momentum", "density")} if series else None
     except (OSError, KeyError) as exc:
         sys.stderr.write(f"summary.py: error: {path} is not a readable mpisph profiles file: {exc}\n")
         return 2
@@ -44,6 +47,18 @@ def main(path, reach=0.2):
               f"relative error {(m_in + m_left - m_inj) / m_inj:.2e}")
     k0 = int(len(x) * (1 - reach))
     sel = slice(k0, len(x))
+    if series:
+        dxs = x[1] - x[0] if len(x) > 1 else 1.0
+        print(f"{'t (s)':>8} {'mean V (m/s)':>13} {'volume (m^2)':>13} {'reach H (m)':>12} {'reach V (m/s)':>14}")
+        for r in range(0, n, series):
+            mass = np.nansum(hist["depth"][r] * hist["density"][r]) * dxs
+            mom = np.nansum(hist["momentum"][r]) * dxs
+            vol = np.nansum(hist["depth"][r]) * dxs
+            with np.errstate(invalid="ignore"):
+                h_r = np.nanmean(hist["depth"][r][sel]) if np.isfinite(hist["depth"][r][sel]).any() else np.nan
+                v_r = np.nanmean(hist["velocity"][r][sel]) if np.isfinite(hist["velocity"][r][sel]).any() else np.nan
+            v = mom / mass if mass > 0 else np.nan
+            print(f"{t[r]:8.3f} {v:13.4f} {vol:13.4f} {h_r:12.4f} {v_r:14.4f}")
     wet = ~np.isnan(last["depth"][sel])
     if not wet.any():
         print(f"downstream reach x >= {x[k0]:.4g} m: dry at the last record")
@@ -57,6 +72,7 @@ def main(path, reach=0.2):
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("profiles")
-    ap.add_argument("--reach", type=float, default=0.2)
+    ap.add_argument("--reach", type=float, default=0.2, help="downstream fraction of the stations")
+    ap.add_argument("--series", type=int, default=0, metavar="K", help="print every K-th record over time")
     a = ap.parse_args()
-    sys.exit(main(a.profiles, a.reach))
+    sys.exit(main(a.profiles, a.reach, a.series))

@@ -9,12 +9,15 @@ from conftest import CASES
 Q = 1.0
 
 
-@pytest.fixture(scope="module")
-def channel():
-    """cases/channel_small.toml cut to 12 m and 8 s; records who passed x = 4 m."""
+def run_channel(effects=None):
+    """cases/channel_small.toml cut to 12 m and 8 s; records who passed x = 4 m,
+    the balance counters and the channel's mean velocity every 0.05 s, and
+    the depth-mean velocity along x at the end."""
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     sc = load(CASES / "channel_small.toml")
+    if effects is not None:
+        sc.effects = effects
     sc.outflow.x_m = 12.0
     sc.domain.x_max_m = 12.5
     sc.walls.segments = [[-0.5, 0.0, 12.5, 0.0]]
@@ -29,22 +32,51 @@ def channel():
         for i in f.id[:n][f.x[:n] >= 4.0]:
             passed.setdefault(int(i), sim.stepper.t)
         c = sim.counters()
-        balance.append((c["injected"], n, c["left"], c["injected_mass_kg"], f.mass[:n].sum(), c["left_mass_kg"]))
-    return sc, sim, passed, balance
+        balance.append((c["injected"], n, c["left"], c["injected_mass_kg"], f.mass[:n].sum(), c["left_mass_kg"],
+                        sim.stepper.t, int(np.count_nonzero(f.x[:n] < 4.0)),
+                        float((f.mass[:n] * f.vx[:n]).sum() / f.mass[:n].sum())))
+    n = f.n_owned
+    k = np.floor(f.x[:n]).astype(int)                   # 1 m bins
+    ok = (k >= 0) & (k < 12)
+    vx_x = np.bincount(k[ok], f.mass[:n][ok] * f.vx[:n][ok], 12) / np.bincount(k[ok], f.mass[:n][ok], 12)
+    depth_x = np.bincount(k[ok], f.mass[:n][ok] / f.rho[:n][ok], 12)      # volume per 1 m bin
+    return sc, sim, passed, balance, (vx_x, depth_x)
+
+
+@pytest.fixture(scope="module")
+def channel():
+    return run_channel()
+
+
+@pytest.fixture(scope="module")
+def lj_channel():
+    return run_channel(["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "inflow", "outflow"])
+
+
+def rate(t, count):
+    """Least-squares slope of a cumulative count against time."""
+    return np.polyfit(np.asarray(t, float), np.asarray(count, float), 1)[0]
 
 
 def test_discharge_through_a_section_matches_q(channel):
-    sc, sim, passed, _ = channel
+    """Continuity for the reach upstream of x = 4 m: the discharge through the
+    section plus the rate at which the reach stores water equals q (1 %)."""
+    sc, sim, passed, balance, _ = channel
     dx = sc.particles.dx_m
     times = np.array(sorted(passed.values()))
-    t0, t1 = 3.0, 8.0                    # the front passed x = 4 m at about 1.6 s
-    k = np.count_nonzero((times > t0) & (times <= t1))
-    q_sim = k * dx * dx / (t1 - t0)
-    assert abs(q_sim / Q - 1) < 0.02, q_sim
+    # the front passed x = 4 m at about 1.6 s; from 3 s on the flow there is steady
+    grid = np.arange(3.0, 8.0 + 1e-9, 0.05)
+    count = np.searchsorted(times, grid, side="right")
+    q_section = rate(grid, count) * dx * dx
+    rows = [r for r in balance if r[6] >= 3.0 - 1e-9]
+    q_storage = rate([r[6] for r in rows], [r[7] for r in rows]) * dx * dx
+    assert abs((q_section + q_storage) / Q - 1) < 0.01, (q_section, q_storage)
+    # the reach is nearly full: most of q passes the section
+    assert abs(q_section / Q - 1) < 0.03, q_section
 
 
 def test_injected_discharge_is_the_target(channel):
-    sc, sim, _, _ = channel
+    sc, sim, _, balance, _ = channel
     inflow = next(e for e in sim.effects if e.name == "inflow")
     assert inflow.discharge_m2s() == pytest.approx(Q, rel=1e-12)
     c = sim.counters()
@@ -52,14 +84,18 @@ def test_injected_discharge_is_the_target(channel):
     # layer k is due at k dx / U and injected at the first step starting at or after it
     layers = c["injected"] / inflow.n_layer
     assert layers == int(layers) and abs(layers - 8.0 * inflow.u / dx) <= 1
-    # volume injected over the time it covers: q within 1 %
-    q_inj = c["injected"] * dx * dx / (layers * inflow.period)
-    assert abs(q_inj / Q - 1) < 0.01
+    # the injected volume against time over the whole run: its slope is q within 1 %
+    t = [row[6] for row in balance]
+    volume = [row[0] * dx * dx for row in balance]
+    q_inj = rate(t, volume)
+    assert abs(q_inj / Q - 1) < 0.01, q_inj
+    # and at every moment the volume is q t within one layer
+    assert np.all(np.abs(np.array(volume) - Q * np.array(t)) <= inflow.n_layer * dx * dx + 1e-12)
 
 
 def test_mass_balance_is_exact(channel):
-    _, sim, _, balance = channel
-    for inj, inside, left, m_inj, m_in, m_left in balance:
+    _, sim, _, balance, _ = channel
+    for inj, inside, left, m_inj, m_in, m_left, *_ in balance:
         assert inj == inside + left
         assert m_in + m_left == pytest.approx(m_inj, rel=1e-12)
     assert balance[-1][2] > 0, "nothing reached the outlet"
@@ -93,3 +129,33 @@ def test_friction_slows_the_flow_lennard_jones_alone_does_not():
     assert np.allclose(np.diff(lj), g_s0, rtol=0.1), lj        # free acceleration
     fr = means["friction"]
     assert fr[-1] < lj[-1] - 0.1 and np.diff(fr).max() < 0.5 * g_s0, fr
+
+
+def test_sloped_channel_lennard_jones_alone_accelerates_friction_levels_off(channel, lj_channel):
+    """The paper's Figures 2 and 3 in small.  Energy along the channel:
+    d/dx (V^2 / 2g + H cos(theta)) = S0 - S_f.  With Lennard-Jones walls alone
+    S_f = 0: the water gains S0 per metre and accelerates downstream, as
+    without any resistance; the friction wall takes most of that away.  The
+    channel's mean velocity ends above the friction case's.  (Once the 12 m
+    channel is full its mean velocity is steady in both cases: the
+    acceleration shows along x, not in time. The quantitative stress balance is in
+    tests/test_uniform_flow.py.)"""
+    sc = channel[0]
+    gx, gy = sc.physics.gravity_m_s2
+    g, s0, cos = np.hypot(gx, gy), gx / -gy, -gy / np.hypot(gx, gy)
+    x = np.arange(12) + 0.5
+    reach = (x > 2) & (x < 11)                 # past the controlled zone, before the outlet
+    slope = {}
+    for name, run in (("friction", channel), ("lj", lj_channel)):
+        v, depth = run[4]
+        energy = v ** 2 / (2 * g) + depth * cos
+        slope[name] = np.polyfit(x[reach], energy[reach], 1)[0]
+    # Lennard-Jones alone: no resistance, the energy grows at least at gravity's
+    # rate (measured 1.7 S0 at 8 s: the channel is still filling, and the
+    # unsteady term adds to it); the friction wall takes most of that away
+    # (measured 0.7 S0, the same unsteady term included).
+    assert slope["lj"] > 0.8 * s0, slope
+    assert slope["friction"] < 0.6 * slope["lj"], slope
+    v_fric = np.array([r[8] for r in channel[3]])
+    v_lj = np.array([r[8] for r in lj_channel[3]])
+    assert v_lj[-1] > v_fric[-1] + 0.05

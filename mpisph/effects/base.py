@@ -35,12 +35,41 @@ class Effect:
     def constrain(self, ctx):
         """Impose values on owned particles after each Runge-Kutta stage."""
 
+    def end_step(self, stepper):
+        """Called after each completed step, once dt is known (tallies)."""
+
     def counters(self):
         """Global counters this effect keeps (for output and mass balance)."""
         return {}
 
     # Hook names the integrator looks for; an effect overrides those it needs.
-    HOOKS = ("rates", "dt_limit", "begin_step", "owned_pass", "constrain")
+    HOOKS = ("rates", "dt_limit", "begin_step", "owned_pass", "constrain", "end_step")
 
     def provides(self, hook):
         return getattr(type(self), hook) is not getattr(Effect, hook)
+
+
+# Butcher weights of the Shu-Osher RK3 stages: u(t + dt) = u + dt (L0 + L1 + 4 L2) / 6
+RK3_WEIGHTS = (1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0)
+
+
+class ForceTally:
+    """The impulse an effect gives the fluid (N s per metre of width), integrated
+    with the same stage weights as the momentum, so that over a run
+    P(t) - P(0) = sum over effects of their impulses (plus gravity's)."""
+
+    def __init__(self):
+        self.stage = []
+        self.impulse = [0.0, 0.0]
+        self.last = (0.0, 0.0)
+
+    def add_stage(self, fx, fy):
+        self.stage.append((fx, fy))
+        self.last = (fx, fy)
+
+    def close_step(self, dt):
+        if len(self.stage) == len(RK3_WEIGHTS):
+            for w, (fx, fy) in zip(RK3_WEIGHTS, self.stage):
+                self.impulse[0] += dt * w * fx
+                self.impulse[1] += dt * w * fy
+        self.stage = []

@@ -1,6 +1,6 @@
 """Lennard-Jones wall particles: E6 repulsion, the walls of the paper."""
 from ..kernels import pairs
-from .base import Effect
+from .base import Effect, ForceTally
 
 
 class LennardJonesWalls(Effect):
@@ -15,13 +15,33 @@ class LennardJonesWalls(Effect):
         self.r0 = scene.r0
         self.d0, self.p1, self.p2 = w.d0_m2_s2, w.p1, w.p2
         self.r_floor = w.r_floor_over_r0 * self.r0
+        self.tally = ForceTally()   # local wall force and impulse (N/m, N s/m)
+        self.decomp = None
+
+    def attach(self, sim):
+        self.decomp = sim.decomp
 
     def radius(self):
         return self.r0
 
     def rates(self, ctx):
         f, g, w = ctx.fluid, ctx.grid, ctx.walls
-        pairs.lennard_jones_walls(f.n_owned, f.x, f.y, w.x, w.y, w.nx, w.ny,
+        fx, fy = pairs.lennard_jones_walls(f.n_owned, f.x, f.y, w.x, w.y, w.nx, w.ny,
                                   g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.wall_start, ctx.wall_order,
-                                  self.r0, self.d0, self.p1, self.p2, self.r_floor,
+                                  self.r0, self.d0, self.p1, self.p2, self.r_floor, f.mass,
                                   f.ax, f.ay, f.n_wall)
+        self.tally.add_stage(fx, fy)
+
+    def end_step(self, stepper):
+        self.tally.close_step(stepper.dt)
+
+    def counters(self):
+        """Wall force of the last stage and impulse since the start, summed over
+        the ranks (collective).  The streamwise part is the form drag of the
+        wall-particle row: the Lennard-Jones share of tau_b."""
+        t = self.tally
+        if self.decomp is None:
+            return {}
+        s = self.decomp.sum([t.last[0], t.last[1], t.impulse[0], t.impulse[1]])
+        return {"wall_force_x_N_m": float(s[0]), "wall_force_y_N_m": float(s[1]),
+                "wall_impulse_x_N_s_m": float(s[2]), "wall_impulse_y_N_s_m": float(s[3])}

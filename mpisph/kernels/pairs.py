@@ -127,7 +127,7 @@ def artificial_viscosity(n_owned, x, y, vx, vy, rho, snd, mass,
 @pjit
 def lennard_jones_walls(n_owned, x, y, wx, wy, wnx, wny,
                         x0, y0, inv_cs, col0, nx, ny, wcell_start, worder,
-                        r0, d0, p1, p2, r_floor,
+                        r0, d0, p1, p2, r_floor, mass,
                         ax, ay, n_wall):
     """E6 Lennard-Jones repulsion of wall particles on fluid particles.
 
@@ -140,10 +140,13 @@ def lennard_jones_walls(n_owned, x, y, wx, wy, wnx, wny,
     value at r_floor; where r is below 1e-9 r0 the direction r_vec/r is
     undefined and the wall particle's unit normal (pointing into the fluid)
     is used instead.  ``n_wall[i]`` receives the number of wall particles
-    within r0 of particle i (the friction effect reuses it).
+    within r0 of particle i.  Returns the total force on the owned fluid
+    (N per metre of width): the walls' reaction, for the stress balance.
     """
     r02 = r0 * r0
     tiny = 1e-9 * r0
+    fx = 0.0
+    fy = 0.0
     for i in prange(n_owned):
         ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
         xi = x[i]
@@ -181,3 +184,6 @@ def lennard_jones_walls(n_owned, x, y, wx, wy, wnx, wny,
         ax[i] += s_ax
         ay[i] += s_ay
         n_wall[i] = cnt
+        fx += mass[i] * s_ax
+        fy += mass[i] * s_ay
+    return fx, fy
