@@ -1,4 +1,4 @@
-"""Command line: ``mpisph run | check | warmup | --version``.
+"""Command line: ``mpisph run | check | design | calibrate | warmup | --version``.
 
 Launch in parallel with ``mpiexec -n N python -m mpi4py -m mpisph run SCENE``
 (``-m mpi4py`` makes an uncaught error on one rank abort every rank; the
@@ -26,6 +26,19 @@ def _parser():
     c = sub.add_parser("check", help="print particle count, h, c_s, dt, memory and cost without running")
     c.add_argument("scene")
     sub.add_parser("warmup", help="compile the numba kernels once (serially) into the cache")
+    d = sub.add_parser("design", help="SPH settings (dx, alpha, C_rough) and cost for a channel's q, n and slope")
+    d.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
+    d.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
+    d.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
+    d.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01; with --dx, "
+                   "omitted means: the alpha of E30)")
+    d.add_argument("--dx", type=float, help="particle size (m) (default: the dx of E30 at alpha)")
+    d.add_argument("--lengths", type=float, nargs="+", default=[400.0, 1500.0], metavar="L",
+                   help="channel lengths to cost (m)")
+    d.add_argument("--write-scene", metavar="FILE", help="also write a ready scene file")
+    d.add_argument("--scene-kind", choices=("periodic", "channel"), default="periodic",
+                   help="the scene to write: a periodic reach (default) or a channel with inflow and outflow")
+    d.add_argument("--scene-length", type=float, metavar="L", help="length of the written scene (m)")
     return ap
 
 
@@ -38,6 +51,8 @@ def main(argv=None):
     args = _parser().parse_args(argv)
     if args.cmd == "warmup":
         return warmup()
+    if args.cmd == "design":
+        return design(args)
     try:
         scene = load(args.scene)
     except SceneError as exc:
@@ -60,6 +75,44 @@ def check(scene):
     print(f"first dt         {e['dt']:.3e} s (Courant), about {e['steps']} steps to {scene.time.end_s} s")
     print(f"memory           about {e['memory_mb']:.1f} MB")
     print(f"cost             {e['particle_steps']:.3e} particle-steps, about {e['est_seconds_1core'] / 60:.1f} min on one core")
+    return 0
+
+
+def design(args):
+    from . import calibration as cal
+    from . import design as des
+    for name in ("discharge", "manning", "slope"):
+        v = getattr(args, name)
+        if not v > 0:
+            return _fail(f"--{name} must be > 0 (got {v})")
+    if args.dx is not None and not args.dx > 0:
+        return _fail(f"--dx must be > 0 (got {args.dx})")
+    if args.alpha is not None and not args.alpha >= 0:
+        return _fail(f"--alpha must be >= 0 (got {args.alpha})")
+    d = cal.design(args.discharge, args.manning, args.slope, alpha=args.alpha, dx=args.dx)
+    if args.dx is None:
+        # E30's dx to 3 significant figures, and everything recomputed with it
+        dx = float(f"{d['dx']:.3g}")
+        d = cal.design(args.discharge, args.manning, args.slope, alpha=d["alpha"], dx=dx)
+    if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]):
+        return _fail(f"E31 gives no positive C_rough for q = {args.discharge}, n = {args.manning}, "
+                     f"S0 = {args.slope} at dx = {d['dx']:.3g} m (C_e r0 is not inside the water column)")
+    print(des.report(d, args.lengths))
+    if args.write_scene:
+        from pathlib import Path
+        text = des.scene_text(d, args.scene_kind, args.scene_length)
+        path = Path(args.write_scene)
+        try:
+            load_check = path.with_suffix(path.suffix + ".tmp")
+            load_check.write_text(text)
+            load(load_check)                      # the written scene must itself be valid
+            load_check.replace(path)
+        except OSError as exc:
+            return _fail(f"cannot write {path}: {exc.strerror}")
+        except SceneError as exc:
+            load_check.unlink(missing_ok=True)
+            return _fail(f"the designed scene is not valid ({exc}); this is a bug", 1)
+        print(f"scene written  {path}")
     return 0
 
 

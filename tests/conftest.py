@@ -8,6 +8,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
+REFERENCE = CASES / "reference"
 PY = sys.executable
 
 

@@ -1,0 +1,150 @@
+"""``mpisph design``: from a channel's discharge, slope and Manning n to the SPH
+settings that should reproduce it, their cost, and a ready scene file.
+
+Cost model: a channel of length L at the normal depth holds L H / dx^2 fluid
+particles; it is run until outflow equals inflow, taken as two residence
+times 2 L / V (filling, then one full exchange of the water); dt is the
+Courant step of the scene (``time.cfl`` h / (c_s + V_max)) with
+c_s = 10 V_max and V_max = 1.3 V.  Hours come from the particle-step rate
+measured on this machine by ``scripts/bench.py`` (docs/performance.md).
+"""
+import math
+
+from . import calibration as cal
+
+# Ranges the paper calibrated (Table 1 and Table 2 of the source paper; cases/reference)
+CALIBRATED = {"q": (1.0, 120.0), "d_a": (0.016, 0.28), "c_rough": (0.0005, 0.008), "alpha": (0.0, 0.03)}
+SIMILARITY_OK = (0.7, 1.4)          # E30: how far from 1 before we warn
+KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md section 7)
+
+H_OVER_DX = 1.2
+CFL = 0.2
+SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
+# particle-steps/s on one core of this machine, Gaussian kernel (docs/performance.md)
+RATE_1CORE = 0.156e6
+SPEEDUP_2RANKS = 2.0
+
+
+def cost(d, length_m, cores=1):
+    """Particles, simulated time, steps and hours for a channel of length L."""
+    n = length_m * d["depth"] / d["dx"] ** 2
+    v_max = SPEED_MARGIN * d["velocity"]
+    dt = CFL * H_OVER_DX * d["dx"] / (10.0 * v_max + v_max)
+    t_end = 2.0 * length_m / d["velocity"]
+    steps = t_end / dt
+    rate = RATE_1CORE * (SPEEDUP_2RANKS if cores >= 2 else 1.0)
+    return dict(length=length_m, particles=n, t_end=t_end, dt=dt, steps=steps, hours=n * steps / rate / 3600.0,
+                c_s=10.0 * v_max)
+
+
+def warnings(d):
+    out = []
+    lo, hi = SIMILARITY_OK
+    s = d["similarity"]
+    if not lo <= s <= hi:
+        kind = "too turbulent (coarse particles: the profile flattens too early)" if s > hi else \
+            "too viscous-smooth (the velocity profile is steeper than the log law)"
+        out.append(f"E30 similarity number C_alpha D_a / kappa = {s:.2f} is far from 1: {kind}; "
+                   f"dx = {cal.dx_for_similarity(d['depth'], d['alpha']):.3g} m brings it to 1 at alpha = {d['alpha']:g}")
+    for key, label in (("q", "q"), ("d_a", "D_a"), ("c_rough", "C_rough"), ("alpha", "alpha")):
+        lo, hi = CALIBRATED[key]
+        if not lo <= d[key] <= hi:
+            out.append(f"{label} = {d[key]:.4g} is outside the range the paper calibrated [{lo:g}, {hi:g}]: "
+                       f"E31 is an extrapolation; check it with `mpisph calibrate`")
+    lo, hi = KS_RELIABLE
+    if not lo <= d["ks"] <= hi:
+        out.append(f"E12 gives k_s = {d['ks']:.3g} m, where E31 is unreliable (it misses the paper's own "
+                   f"C_rough by a factor of 2 or more there); calibrate with `mpisph calibrate`")
+    if d["froude"] < 1.0:
+        out.append(f"subcritical flow (Froude {d['froude']:.2f}): use the controlled-velocity zone at the "
+                   f"inlet (inflow.controlled_zone_dx = 10) and mind the downstream control")
+    return out
+
+
+def report(d, lengths=(400.0, 1500.0)):
+    lines = [
+        f"channel        q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}",
+        f"normal flow    H = {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s, Froude {d['froude']:.3g}, "
+        f"v* = {d['u_star']:.4g} m/s (E8, E10)",
+        f"particles      dx = {d['dx']:.4g} m, D_a = dx/H = {d['d_a']:.4g} (E13), alpha = {d['alpha']:.4g}, "
+        f"h = {H_OVER_DX} dx",
+        f"similarity     C_alpha D_a / kappa = {d['similarity']:.3g} (E30; C_alpha = {cal.c_alpha(d['alpha']):.4g}, E29)",
+        f"log law        k_s = {d['ks']:.3g} m (E12), a = {d['a']:.4g} m/s (E28), b = {d['b']:.4g} m/s (E23)",
+        f"friction wall  C_rough = {d['c_rough']:.4g} (E31, C_e = {d['c_e']:g}, r0 = dx)",
+    ]
+    c0 = cost(d, lengths[0])
+    lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")
+    for length in lengths:
+        c1, c2 = cost(d, length), cost(d, length, cores=2)
+        lines.append(f"cost {length:6.0f} m  {c1['particles']:.3g} particles, {c1['t_end']:.0f} s simulated "
+                     f"(2 L/V), {c1['steps']:.3g} steps: about {c1['hours']:.3g} h on 1 core, "
+                     f"{c2['hours']:.3g} h on 2 ranks")
+    w = warnings(d)
+    lines += [f"warning        {x}" for x in w] or ["warnings       none"]
+    return "\n".join(lines)
+
+
+def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None):
+    """A ready scene (TOML) for the design: a periodic reach (default) or a
+    channel with inflow, friction and outflow."""
+    dx, depth, v = d["dx"], d["depth"], d["velocity"]
+    theta = math.atan(d["slope"])
+    gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
+    rows = max(1, round(depth / dx))
+    top = 0.5 * dx + rows * dx
+    v_max = SPEED_MARGIN * v
+    periodic = kind == "periodic"
+    if length_m is None:
+        length_m = max(10.0, 4.0 * depth) if periodic else 400.0
+    cols = max(1, round(length_m / dx))
+    length_m = cols * dx
+    if end_s is None:
+        end_s = 4.0 * v / (2 * 9.81 * d["slope"]) if periodic else 2.0 * length_m / v
+    name = name or (f"{'reach' if periodic else 'channel'}_q{d['q']:g}_n{d['n']:g}")
+    cost1 = cost(d, length_m)
+    n_particles = rows * cols
+    hours = n_particles * end_s / cost1["dt"] / RATE_1CORE / 3600.0
+    head = [
+        f"# Written by mpisph design: q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}.",
+        f"#   Normal depth {depth:.4g} m, V = {v:.4g} m/s (E8); dx = {dx:.4g} m (D_a = {d['d_a']:.3g}), "
+        f"alpha = {d['alpha']:.4g} (E30 number {d['similarity']:.3g}); C_rough = {d['c_rough']:.4g} (E31).",
+        f"# {'Periodic reach' if periodic else 'Channel'} {length_m:g} m long, {n_particles} fluid particles, "
+        f"{end_s:.0f} s simulated.",
+        f"# Expected run time: about {hours:.2g} h on 1 core, {hours / SPEEDUP_2RANKS:.2g} h on 2 ranks.",
+    ]
+    effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
+    if not periodic:
+        effects += ["inflow", "outflow"]
+    x0 = 0.0 if periodic else -0.5
+    x1 = length_m if periodic else length_m + 1.0
+    body = [
+        f'name = "{name}"',
+        f'description = "designed for q = {d["q"]:g}, n = {d["n"]:g}, S0 = {d["slope"]:g}"',
+        "effects = [" + ", ".join(f'"{e}"' for e in effects) + "]",
+        "",
+        "[domain]",
+        f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {2.5 * depth + 1.0:.4g}",
+        f"periodic_x = {'true' if periodic else 'false'}",
+        "",
+        "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {H_OVER_DX}",
+        "",
+        "[physics]", f"gravity_m_s2 = [{gx:.7g}, {gy:.8g}]", f"alpha = {d['alpha']:.6g}",
+        f"max_speed_m_s = {v_max:.4g}", "sound_speed_factor = 10.0",
+        "",
+        "[walls]", f"dxc_m = {0.4 * dx:.6g}", "d0_m2_s2 = 10.0", f"c_rough = {d['c_rough']:.6g}",
+        f"segments = [[{x0:g}, 0.0, {x1:g}, 0.0]]",
+        "",
+    ]
+    if periodic:
+        body += ["[[fluid]]", f"x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
+                 f"y_max_m = {top:.6g}", f"vx_m_s = {v:.4g}", ""]
+    else:
+        body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows * dx:.6g}",
+                 "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}", "",
+                 "[outflow]", f"x_m = {length_m:g}", ""]
+    body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
+             f"x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
+             f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
+             "[time]", f"end_s = {end_s:.4g}", "",
+             "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
+    return "\n".join(head + body)

@@ -1,0 +1,123 @@
+"""The calibration relations (E7-E13, E19-E31) against hand-worked values and
+the paper's Table 1 (cases/reference)."""
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from mpisph import calibration as cal
+from conftest import REFERENCE
+
+S0 = 0.01
+
+
+def table1():
+    with open(REFERENCE / "table1_calibration.csv") as fh:
+        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def row(c_rough, q):
+    return next(r for r in table1() if r["c_rough"] == c_rough and r["q_m2s"] == q)
+
+
+def test_manning_n_by_hand():
+    # E8: H = 2.0 m, V = 5.0 m/s, S0 = 0.01: n = 2^(2/3) * 0.1 / 5 = 1.587401 * 0.02
+    assert cal.manning_n(2.0, 5.0, S0) == pytest.approx(0.0317480, rel=1e-5)
+    # and the friction slope of that flow is S0 again
+    assert cal.friction_slope(2.0, 5.0, cal.manning_n(2.0, 5.0, S0)) == pytest.approx(S0, rel=1e-12)
+
+
+def test_normal_depth_inverts_manning():
+    for q, n in ((1.0, 0.02), (20.0, 0.0212), (120.0, 0.0098)):
+        h = cal.normal_depth(q, n, S0)
+        assert cal.manning_n(h, q / h, S0) == pytest.approx(n, rel=1e-12)
+    # by hand: q = 20, n = 0.02: H = (20 * 0.02 / 0.1)^0.6 = 4^0.6 = 2.297397
+    assert cal.normal_depth(20.0, 0.02, S0) == pytest.approx(2.297397, rel=1e-6)
+
+
+def test_shear_velocity_and_stress_by_hand():
+    # E10: v* = sqrt(9.81 * 2.354 * 0.01) = 0.48054; the row gives 0.480
+    assert cal.shear_velocity(2.354, S0) == pytest.approx(0.48054, rel=1e-4)
+    assert cal.shear_velocity(2.354, S0) == pytest.approx(row(0.008, 20)["u_star_ms"], rel=0.01)
+    # E7: tau_b = 1000 * 9.81 * 2.354 * 0.01 = 230.93 Pa = rho v*^2
+    assert cal.bed_stress(2.354, S0) == pytest.approx(230.9274, rel=1e-6)
+    assert cal.bed_stress(2.354, S0) == pytest.approx(1000 * cal.shear_velocity(2.354, S0) ** 2, rel=1e-12)
+
+
+def test_e12_round_trip_and_table():
+    for n, h in ((0.0212, 2.354), (0.0078, 0.57), (0.0175, 6.348)):
+        ks = cal.ks_from_n(n, h)
+        assert cal.n_from_ks(ks, h) == pytest.approx(n, rel=1e-12)
+    # by hand: k_s = 11 * 2.354 * exp(-0.4 * 2.354^(1/6) / (0.0212 * sqrt(9.81)))
+    by_hand = 25.894 * math.exp(-0.4 * 1.153368 / (0.0212 * 3.132092))
+    assert cal.ks_from_n(0.0212, 2.354) == pytest.approx(by_hand, rel=1e-4)
+    # Table 1 k_s (metres) where E12 is well conditioned (C_rough >= 0.003)
+    for c, q in ((0.003, 5), (0.004, 2), (0.004, 5), (0.008, 5), (0.008, 20)):
+        r = row(c, q)
+        assert cal.ks_from_n(r["manning_n"], r["depth_m"]) == pytest.approx(r["ks_m"], rel=0.12), (c, q)
+    # E11 and E12 are the same law: V from E11 with k_s of E12 is the Manning V
+    h, n = 2.354, 0.0212
+    v = cal.mean_velocity_log_law(cal.ks_from_n(n, h), h, S0)
+    assert cal.manning_n(h, v, S0) == pytest.approx(n, rel=1e-12)
+
+
+def test_similarity_relations():
+    assert cal.c_alpha(0.01) == pytest.approx(8.0)               # E29, E26: a = v* / (8 D_a)
+    assert cal.log_law_a(0.48, 0.01, 0.05) == pytest.approx(0.48 / 0.4)
+    # E27: at alpha = 0.01 the log-law slope a / v* is 1/kappa when D_a = 0.05
+    assert cal.similarity_number(0.01, 0.05) == pytest.approx(1.0)
+    assert cal.dx_for_similarity(2.0, 0.01) == pytest.approx(0.1)
+    assert cal.alpha_for_similarity(0.05) == pytest.approx(0.01)
+    assert cal.alpha_for_similarity(0.2) < 0                        # too coarse for any alpha
+
+
+@pytest.mark.parametrize("c,q", [(0.0005, 5), (0.001, 5), (0.002, 2), (0.003, 5), (0.004, 2), (0.006, 10),
+                                 (0.008, 20)])
+def test_e24_reproduces_table_c_e(c, q):
+    r = row(c, q)
+    ce = cal.effective_coefficient(c, r["depth_m"], S0, r["a_ms"], r["b_ms"], r["ks_m"], r0=0.1)
+    assert ce == pytest.approx(r["c_e"], rel=0.08)
+
+
+def test_e24_root_is_a_stress_balance():
+    r = row(0.003, 5)
+    d = cal.effective_distance(0.003, r["depth_m"], S0, r["a_ms"], r["b_ms"], r["ks_m"])
+    lhs = 9.81 * (r["depth_m"] - d) * S0
+    rhs = 0.003 * cal.log_profile(d, r["a_ms"], r["b_ms"], r["ks_m"]) ** 2
+    assert lhs == pytest.approx(rhs, rel=1e-9)
+
+
+def test_e31_is_the_layer_mean_stress_balance():
+    """E31 rearranged: C_rough (a (ln(d_e/k_s) - 1) + b)^2 = g (H - d_e) S0,
+    since a (ln(H/k_s) - 1) + b = V (E23) and n^2 / H^(4/3) = S0 / V^2 (E8)."""
+    h, n, dx, alpha = 2.354, 0.0212, 0.1, 0.01
+    c = cal.c_rough_for_n(n, h, S0, dx, alpha)
+    ks = cal.ks_from_n(n, h)
+    a = cal.log_law_a(cal.shear_velocity(h, S0), alpha, dx / h)
+    b = cal.log_law_b(h ** (2 / 3) * 0.1 / n, a, h, ks)
+    d_e = cal.C_E * dx
+    assert c * (a * (math.log(d_e / ks) - 1) + b) ** 2 == pytest.approx(9.81 * (h - d_e) * S0, rel=1e-12)
+    # the row C_rough = 0.008, q = 20 (the paper's Figure 3 case): within 25 %
+    assert c == pytest.approx(0.008, rel=0.25)
+
+
+def test_e31_recovers_table_only_roughly():
+    """METHOD.md: E31 with Table 1's own H and n recovers C_rough to about 20 %
+    (median); this is why ``mpisph calibrate`` iterates."""
+    err = [cal.c_rough_for_n(r["manning_n"], r["depth_m"], S0, 0.1, 0.01) / r["c_rough"] - 1 for r in table1()]
+    med = np.median(np.abs(err))
+    assert 0.1 < med < 0.3, med
+
+
+@pytest.mark.parametrize("q,target", [(5, 1.17), (40, 0.35), (120, 0.18)])
+def test_design_similarity_against_figure_8(q, target):
+    """The paper's Figure 8 cases (C_rough = 0.001, dx = 0.1 m, alpha = 0.01):
+    C_alpha D_a = 1.17, 0.35, 0.18 at q = 5, 40, 120."""
+    n = row(0.001, q)["manning_n"]
+    d = cal.design(q, n, S0, alpha=0.01, dx=0.1)
+    assert d["similarity"] * cal.KAPPA == pytest.approx(target, rel=0.06)
+    # and the dx E30 recommends brings the number to 1
+    rec = cal.design(q, n, S0, alpha=0.01)
+    assert rec["similarity"] == pytest.approx(1.0, rel=1e-12)
+    assert rec["dx"] == pytest.approx(cal.KAPPA / 8.0 * d["depth"], rel=1e-12)

@@ -1,0 +1,70 @@
+"""``mpisph design``: the printed design follows the calibration relations,
+warns where the paper's calibration does not reach, and writes valid scenes."""
+import re
+
+import pytest
+
+from mpisph import calibration as cal
+from mpisph.scene import load
+from conftest import cli
+
+
+def value(out, label):
+    m = re.search(label + r"\s*=\s*([-0-9.e+]+)", out)
+    assert m, f"{label} not in:\n{out}"
+    return float(m.group(1))
+
+
+def test_design_prints_the_chain(tmp_path):
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--write-scene", tmp_path / "s.toml"])
+    assert r.returncode == 0, r.stderr
+    out = r.stdout
+    h = cal.normal_depth(20, 0.02, 0.01)
+    assert value(out, "H") == pytest.approx(h, rel=1e-3)
+    assert value(out, "V") == pytest.approx(20 / h, rel=1e-3)
+    # the E30 dx at alpha = 0.01: D_a = kappa / 8 = 0.05, rounded to 3 figures
+    assert value(out, "dx") == pytest.approx(0.05 * h, rel=5e-3)
+    assert value(out, "C_alpha D_a / kappa") == pytest.approx(1.0, rel=5e-3)
+    c = value(out, "C_rough")
+    assert c == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, value(out, "dx"), 0.01), rel=1e-3)
+    assert "cost    400 m" in out and "cost   1500 m" in out and "h on 1 core" in out
+    assert "warnings       none" in out
+    sc = load(tmp_path / "s.toml")                        # a valid scene
+    assert sc.domain.periodic_x and "friction" in sc.effects
+    assert sc.walls.c_rough == pytest.approx(c, rel=1e-3)
+    assert sc.particles.dx_m == pytest.approx(value(out, "dx"), rel=1e-6)
+    assert sc.fluid[0].y_max_m - sc.fluid[0].y_min_m == pytest.approx(h, abs=sc.particles.dx_m)
+    assert sc.physics.gravity_m_s2[0] / -sc.physics.gravity_m_s2[1] == pytest.approx(0.01, rel=1e-6)
+
+
+def test_design_channel_scene_with_inflow(tmp_path):
+    r = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1,
+             "--scene-kind", "channel", "--scene-length", 60, "--write-scene", tmp_path / "c.toml"])
+    assert r.returncode == 0, r.stderr
+    sc = load(tmp_path / "c.toml")
+    assert {"inflow", "outflow", "friction"} <= set(sc.effects)
+    assert sc.inflow.discharge_m2s == 5 and sc.outflow.x_m == pytest.approx(60)
+    # --dx alone: alpha from E30 at D_a = 0.1 / H
+    a = value(r.stdout, "alpha")
+    assert a == pytest.approx(max(0.0, cal.alpha_for_similarity(0.1 / cal.normal_depth(5, 0.02, 0.01))), abs=1e-4)
+
+
+def test_design_warns_outside_the_calibration():
+    # the paper's Figure 8 case q = 120 at dx = 0.1: C_alpha D_a = 0.18, far below 1
+    r = cli(["design", "--discharge", 120, "--manning", 0.0098, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    assert r.returncode == 0, r.stderr
+    assert "E30 similarity number" in r.stdout and "too viscous-smooth" in r.stdout
+    assert "E12 gives k_s" in r.stdout                    # k_s = 3e-6 m: E31 unreliable
+    r = cli(["design", "--discharge", 1, "--manning", 0.06, "--slope", 0.001, "--dx", 0.1, "--alpha", 0.01])
+    assert "subcritical" in r.stdout
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["--discharge", 0, "--manning", 0.02, "--slope", 0.01], "--discharge must be > 0"),
+    (["--discharge", 20, "--manning", -1, "--slope", 0.01], "--manning must be > 0"),
+    (["--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--dx", 0], "--dx must be > 0"),
+    (["--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--alpha", -0.1], "--alpha must be >= 0"),
+])
+def test_design_bad_input(args, msg):
+    r = cli(["design"] + args)
+    assert r.returncode == 2 and msg in r.stderr, (r.returncode, r.stderr)
