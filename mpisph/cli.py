@@ -39,6 +39,21 @@ def _parser():
     d.add_argument("--scene-kind", choices=("periodic", "channel"), default="periodic",
                    help="the scene to write: a periodic reach (default) or a channel with inflow and outflow")
     d.add_argument("--scene-length", type=float, metavar="L", help="length of the written scene (m)")
+    k = sub.add_parser("calibrate", help="find C_rough for a target Manning n by short periodic-reach runs")
+    k.add_argument("--manning", type=float, required=True, metavar="N", help="target Manning n")
+    k.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
+    k.add_argument("--dx", type=float, required=True, help="particle size (m)")
+    k.add_argument("--alpha", type=float, default=0.01, help="artificial viscosity alpha (default 0.01)")
+    g = k.add_mutually_exclusive_group(required=True)
+    g.add_argument("--discharge", type=float, metavar="Q", help="unit discharge q (m^2/s): depth = normal depth")
+    g.add_argument("--depth", type=float, metavar="H", help="depth of the reach (m)")
+    k.add_argument("--tol", type=float, default=0.02, help="relative tolerance on n (default 0.02)")
+    k.add_argument("--max-iter", type=int, default=8, help="most reach runs (default 8)")
+    k.add_argument("--length", type=float, help="reach length (m; default max(10 m, 4 H))")
+    k.add_argument("--end-s", type=float, help="simulated time of each run (default 4 V / (2 g S0))")
+    k.add_argument("--start", type=float, metavar="C", help="first C_rough (default: E31)")
+    k.add_argument("--out", default="runs/calibrate", help="folder for the runs (default runs/calibrate)")
+    k.add_argument("--write-scene", metavar="FILE", help="write the calibrated periodic reach scene here")
     return ap
 
 
@@ -53,6 +68,8 @@ def main(argv=None):
         return warmup()
     if args.cmd == "design":
         return design(args)
+    if args.cmd == "calibrate":
+        return calibrate(args)
     try:
         scene = load(args.scene)
     except SceneError as exc:
@@ -114,6 +131,34 @@ def design(args):
             return _fail(f"the designed scene is not valid ({exc}); this is a bug", 1)
         print(f"scene written  {path}")
     return 0
+
+
+def calibrate(args):
+    from decomposition.comm import abort_on_error, world
+    from .calibrate import calibrate as iterate
+    checks = [("manning", args.manning), ("slope", args.slope), ("dx", args.dx), ("tol", args.tol),
+              ("discharge" if args.discharge is not None else "depth",
+               args.discharge if args.discharge is not None else args.depth)]
+    for name, v in checks:
+        if not v > 0:
+            return _fail(f"--{name.replace('_', '-')} must be > 0 (got {v})")
+    if args.alpha < 0:
+        return _fail(f"--alpha must be >= 0 (got {args.alpha})")
+    if args.max_iter < 1:
+        return _fail(f"--max-iter must be >= 1 (got {args.max_iter})")
+    comm = world()
+
+    def go():
+        r = iterate(args.manning, args.slope, args.dx, args.alpha, q=args.discharge, depth=args.depth, tol=args.tol,
+                    max_iter=args.max_iter, length=args.length, end_s=args.end_s, out=args.out, comm=comm,
+                    c0=args.start)
+        if comm.rank == 0 and args.write_scene:
+            from pathlib import Path
+            Path(args.write_scene).write_text(r["scene_text"])
+            print(f"[calibrate] scene written: {args.write_scene}")
+        return 0 if r["converged"] else 1
+
+    return abort_on_error(go, comm=comm)
 
 
 def run(scene, out, force):

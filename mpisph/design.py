@@ -84,7 +84,7 @@ def report(d, lengths=(400.0, 1500.0)):
     return "\n".join(lines)
 
 
-def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None):
+def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX):
     """A ready scene (TOML) for the design: a periodic reach (default) or a
     channel with inflow, friction and outflow."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
@@ -126,7 +126,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None):
         f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {2.5 * depth + 1.0:.4g}",
         f"periodic_x = {'true' if periodic else 'false'}",
         "",
-        "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {H_OVER_DX}",
+        "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {h_over_dx:g}",
         "",
         "[physics]", f"gravity_m_s2 = [{gx:.7g}, {gy:.8g}]", f"alpha = {d['alpha']:.6g}",
         f"max_speed_m_s = {v_max:.4g}", "sound_speed_factor = 10.0",
@@ -136,14 +136,14 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None):
         "",
     ]
     if periodic:
-        body += ["[[fluid]]", f"x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
+        body += ["[[fluid]]", "x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
                  f"y_max_m = {top:.6g}", f"vx_m_s = {v:.4g}", ""]
     else:
         body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows * dx:.6g}",
                  "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}", "",
                  "[outflow]", f"x_m = {length_m:g}", ""]
     body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
-             f"x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
+             "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
              f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
              "[time]", f"end_s = {end_s:.4g}", "",
              "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]

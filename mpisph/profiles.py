@@ -70,6 +70,8 @@ class ProfileRecorder:
                 g.attrs["x_m"] = xv
                 g.create_dataset("z", data=(np.arange(self.nz) + 0.5) * self.dx).attrs["units"] = "m above the bed"
                 g.create_dataset("u", shape=(self.n_rec, self.nz), dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
+                g.create_dataset("z_mean", shape=(self.n_rec, self.nz), dtype="f8",
+                                 fillvalue=np.nan).attrs["units"] = "m above the bed"
         if self.mpio:
             with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
                 create(h)
@@ -92,8 +94,10 @@ class ProfileRecorder:
         for xv in self.vx_at:
             sel = np.abs(x - xv) < 0.5 * self.dxb
             layer = np.clip(np.floor((fluid.y[:n][sel] - self.bed) / self.dx), 0, self.nz - 1).astype(np.int64)
-            vert.append(np.stack([np.bincount(layer, fluid.mass[:n][sel] * fluid.vx[:n][sel], minlength=self.nz),
-                                  np.bincount(layer, fluid.mass[:n][sel], minlength=self.nz)]))
+            ms = fluid.mass[:n][sel]
+            vert.append(np.stack([np.bincount(layer, ms * fluid.vx[:n][sel], minlength=self.nz),
+                                  np.bincount(layer, ms, minlength=self.nz),
+                                  np.bincount(layer, ms * (fluid.y[:n][sel] - self.bed), minlength=self.nz)]))
         return sums, top, vert
 
     def record(self, t, fluid):
@@ -116,9 +120,9 @@ class ProfileRecorder:
             vrows = []
             off = 4 * ns
             for _ in self.vx_at:
-                mv, mm = flat[off:off + 2 * self.nz].reshape(2, self.nz)
-                off += 2 * self.nz
-                vrows.append(np.where(mm > 0, mv / mm, np.nan))
+                mv, mm, mz = flat[off:off + 3 * self.nz].reshape(3, self.nz)
+                off += 3 * self.nz
+                vrows.append((np.where(mm > 0, mv / mm, np.nan), np.where(mm > 0, mz / mm, np.nan)))
         r = self.count
         if r >= self.n_rec:
             return
@@ -127,8 +131,9 @@ class ProfileRecorder:
                 h.attrs["records"] = r + 1
                 if d.rank == 0:
                     h["time"][r] = t
-                    for i, row in enumerate(vrows):
-                        h[f"vertical/{i}/u"][r, :] = row
+                    for i, (u, z) in enumerate(vrows):
+                        h[f"vertical/{i}/u"][r, :] = u
+                        h[f"vertical/{i}/z_mean"][r, :] = z
                 own = np.flatnonzero(d.owns(self.x))           # the bounds may have moved
                 if len(own):
                     a, b = own[0], own[-1] + 1                 # a slab's stations are contiguous
@@ -140,6 +145,7 @@ class ProfileRecorder:
                 h["time"][r] = t
                 for name, row in rows.items():
                     h[name][r, :] = row
-                for i, row in enumerate(vrows):
-                    h[f"vertical/{i}/u"][r, :] = row
+                for i, (u, z) in enumerate(vrows):
+                    h[f"vertical/{i}/u"][r, :] = u
+                    h[f"vertical/{i}/z_mean"][r, :] = z
         self.count += 1

@@ -76,6 +76,8 @@ class Simulation:
         self.rebalance_every = 50
         self.rebalance_threshold = 1.2
         self.rebalances = 0
+        self._writer = self._prof = None
+        self._next_snap = self._next_prof = math.inf
 
     def maybe_rebalance(self):
         """Move the slab bounds if the load is out of balance (with hysteresis).
@@ -125,20 +127,22 @@ class Simulation:
     def run(self, t_end=None, max_steps=None, write=True):
         """Advance to t_end (default: the scene's); write snapshots and progress."""
         sc, st, d = self.scene, self.stepper, self.decomp
+        whole = t_end is None          # the CLI's call: the final state is always written
         t_end = sc.time.end_s if t_end is None else t_end
-        writer = None
-        if write and self.folder is not None:
-            writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields)
-            writer.write(st.t, st.step_count, self._with_pressure())
-        interval = sc.output.snapshot_interval_s
-        next_snap = st.t + interval if interval > 0 else math.inf
-        prof = None
-        p_int = sc.profiles.interval_s
-        if write and self.folder is not None and p_int > 0:
-            from .profiles import ProfileRecorder
-            prof = ProfileRecorder(self.folder, sc, d)
-            prof.record(st.t, self.fluid)
-        next_prof = st.t + p_int if prof else math.inf
+        # the writers live across calls, so run(t1); run(t2) appends to one file
+        if write and self.folder is not None and self._writer is None:
+            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields)
+            self._writer.write(st.t, st.step_count, self._with_pressure())
+            interval = sc.output.snapshot_interval_s
+            self._next_snap = st.t + interval if interval > 0 else math.inf
+            if sc.profiles.interval_s > 0:
+                from .profiles import ProfileRecorder
+                self._prof = ProfileRecorder(self.folder, sc, d)
+                self._prof.record(st.t, self.fluid)
+                self._next_prof = st.t + sc.profiles.interval_s
+        writer = self._writer if write else None
+        prof = self._prof if write else None
+        interval, p_int = sc.output.snapshot_interval_s, sc.profiles.interval_s
         wall0 = time.perf_counter()
         last_print = wall0
         steps0, psteps_local = st.step_count, 0.0
@@ -147,12 +151,12 @@ class Simulation:
             st.step(t_end)
             self.maybe_rebalance()
             psteps_local += self.fluid.n_owned
-            if writer is not None and st.t >= next_snap * (1 - 1e-12):
+            if writer is not None and st.t >= self._next_snap * (1 - 1e-12):
                 writer.write(st.t, st.step_count, self._with_pressure())
-                next_snap += interval
-            if prof is not None and st.t >= next_prof * (1 - 1e-12):
+                self._next_snap += interval
+            if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
                 prof.record(st.t, self.fluid)
-                next_prof += p_int
+                self._next_prof += p_int
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together
@@ -161,8 +165,8 @@ class Simulation:
                 self._progress(now - wall0, st.step_count - steps0, float(d.sum([psteps_local])[0]), t_end)
                 last_print = now
         self.diag_rows.append(self.diagnostics())
-        if writer is not None and writer.index[-1][1] < st.t:
-            writer.write(st.t, st.step_count, self._with_pressure())
+        if writer is not None and writer.index[-1][1] < st.t and (whole or st.t >= sc.time.end_s * (1 - 1e-12)):
+            writer.write(st.t, st.step_count, self._with_pressure())    # the final state
         self.wall_seconds = time.perf_counter() - wall0
         self.particle_steps = float(d.sum([psteps_local])[0])
         if d.rank == 0 and self.log:

@@ -1,0 +1,200 @@
+"""Uniform-flow analysis of a run's ``profiles.h5`` (used by scripts/uniform_flow.py
+and ``mpisph calibrate``).  Plain h5py and numpy.
+
+1. The uniform reach: over the last ``window`` fraction of the records, the
+   stations whose depth and velocity vary in time by at most ``tol_time``
+   (relative range); among them, the longest run of contiguous stations
+   whose time-mean depth and velocity stay within ``tol_x`` of each other
+   (relative range).
+2. Its depth H, velocity V (discharge-weighted: V = q / H), q, Manning n
+   (E8), k_s (E12), v* (E10), D_a (E13).
+3. The vertical profile at the profile station(s) inside the reach, averaged
+   over the window: a and b of E19 by least squares on v = a ln(z/k_s) + b,
+   C_e by E24 with the scene's C_rough, and the eddy viscosity: the
+   parabola of E22 and the one measured from the profile's own gradient,
+   nu_t = g S0 (H - z) / (dv/dz) (E20, E21).
+"""
+import json
+import math
+import warnings
+
+import h5py
+import numpy as np
+
+from . import calibration as cal
+
+
+class AnalysisError(Exception):
+    """The file cannot be analysed (unreadable, no records, no uniform reach)."""
+
+
+def read(path):
+    """Datasets and scene of a profiles file, the valid records only."""
+    try:
+        with h5py.File(path, "r") as h:
+            n = int(h.attrs["records"])
+            out = {"n": n, "time": h["time"][:n], "x": h["x"][:],
+                   "scene": json.loads(h.attrs["scene_json"])}
+            for k in ("depth", "velocity", "discharge", "density"):
+                out[k] = h[k][:n]
+            out["vertical"] = []
+            if "vertical" in h:
+                for key in sorted(h["vertical"], key=int):
+                    g = h["vertical"][key]
+                    out["vertical"].append({"x": float(g.attrs["x_m"]), "z": g["z"][:], "u": g["u"][:n],
+                                            "z_mean": g["z_mean"][:n] if "z_mean" in g else None})
+    except (OSError, KeyError, ValueError) as exc:
+        raise AnalysisError(f"{path} is not a readable mpisph profiles file ({exc})") from None
+    if n < 1:
+        raise AnalysisError(f"{path} holds no records")
+    return out
+
+
+def slope_and_g(scene):
+    gx, gy = scene["physics"]["gravity_m_s2"]
+    g = math.hypot(gx, gy)
+    return gx / -gy, g              # S0 = tan(theta), |g|
+
+
+def uniform_reach(depth, velocity, tol_time=0.02, tol_x=0.02):
+    """(first, last+1) station indices of the uniform reach, or None.
+
+    ``depth`` and ``velocity`` are records x stations over the window."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        hm, vm = np.nanmean(depth, 0), np.nanmean(velocity, 0)
+        wet = np.all(np.isfinite(depth), 0) & np.all(np.isfinite(velocity), 0) & (hm > 0)
+        steady = wet & (np.ptp(depth, 0) <= tol_time * hm) & (np.ptp(velocity, 0) <= tol_time * np.abs(vm))
+    best = None
+    ns = len(hm)
+    for i in np.flatnonzero(steady):
+        if best is not None and ns - i <= best[1] - best[0]:
+            break
+        stop = i + np.argmin(steady[i:]) if not steady[i:].all() else ns
+        h, v = hm[i:stop], vm[i:stop]
+        hmax, hmin = np.maximum.accumulate(h), np.minimum.accumulate(h)
+        vmax, vmin = np.maximum.accumulate(v), np.minimum.accumulate(v)
+        ok = ((hmax - hmin) <= tol_x * 0.5 * (hmax + hmin)) & ((vmax - vmin) <= tol_x * 0.5 * np.abs(vmax + vmin))
+        length = int(np.argmin(ok)) if not ok.all() else len(ok)
+        if length and (best is None or length > best[1] - best[0]):
+            best = (int(i), int(i + length))
+    return best
+
+
+def fit_log_law(z, u, ks):
+    """E19 by least squares: u = a ln(z / k_s) + b.  Returns (a, b, rms)."""
+    A = np.stack([np.log(z / ks), np.ones_like(z)], 1)
+    (a, b), *_ = np.linalg.lstsq(A, u, rcond=None)
+    return float(a), float(b), float(np.sqrt(np.mean((A @ [a, b] - u) ** 2)))
+
+
+def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
+    """The uniform-flow figures of a run, as a dict (see the module doc)."""
+    d = read(path)
+    sc = d["scene"]
+    s0, g = slope_and_g(sc)
+    n = d["n"]
+    k0 = min(n - 1, int(math.floor(n * (1 - window))))
+    rec = slice(k0, n)
+    if n - k0 < 2:
+        raise AnalysisError(f"{path}: {n} records are too few for a time window (need 2 in the last "
+                            f"{window:g} of the run)")
+    depth, disch = d["depth"][rec], d["discharge"][rec]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vel = disch / depth
+    reach = uniform_reach(depth, vel, tol_time, tol_x)
+    if reach is None:
+        raise AnalysisError(f"{path}: no station is steady within {tol_time:g} over the last {window:g} of the run "
+                            f"(t = {d['time'][k0]:.4g} .. {d['time'][-1]:.4g} s); run longer or loosen --tol-time")
+    a_, b_ = reach
+    H = float(np.mean(depth[:, a_:b_]))
+    q = float(np.mean(disch[:, a_:b_]))
+    V = q / H
+    dx = sc["particles"]["dx_m"]
+    n_man = float(cal.manning_n(H, V, s0))
+    out = dict(path=str(path), t0=float(d["time"][k0]), t1=float(d["time"][-1]), records=n - k0,
+               x0=float(d["x"][a_] - 0.5 * (d["x"][1] - d["x"][0] if len(d["x"]) > 1 else 0)),
+               x1=float(d["x"][b_ - 1] + 0.5 * (d["x"][1] - d["x"][0] if len(d["x"]) > 1 else 0)),
+               stations=b_ - a_, depth=H, velocity=V, q=q, slope=s0, manning_n=n_man,
+               ks=float(cal.ks_from_n(n_man, H, g)), u_star=float(cal.shear_velocity(H, s0, g)),
+               d_a=dx / H, density=float(np.nanmean(d["density"][rec][:, a_:b_])),
+               c_rough=sc["walls"]["c_rough"], alpha=sc["physics"]["alpha"], dx=dx,
+               depth_time_range=float(np.max(np.ptp(depth[:, a_:b_], 0)) / H),
+               velocity_x_range=float(np.ptp(np.nanmean(vel[:, a_:b_], 0)) / V))
+    # vertical profile(s) inside the reach
+    out["profile"] = None
+    for vp in d["vertical"]:
+        if not out["x0"] <= vp["x"] <= out["x1"]:
+            continue
+        with warnings.catch_warnings():                 # empty layers above the surface
+            warnings.simplefilter("ignore", RuntimeWarning)
+            u = np.nanmean(vp["u"][rec], 0)
+            z = np.nanmean(vp["z_mean"][rec], 0) if vp["z_mean"] is not None else vp["z"]
+        ok = np.isfinite(u) & np.isfinite(z) & (z > fit_z[0] * H) & (z < fit_z[1] * H)
+        if ok.sum() < 2:
+            continue
+        ks = out["ks"]
+        a, b, rms = fit_log_law(z[ok], u[ok], ks)
+        r0 = sc["walls"].get("r0_over_dx", 1.0) * dx
+        c_e = cal.effective_coefficient(out["c_rough"], H, s0, a, b, ks, r0, g) if out["c_rough"] > 0 else math.nan
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dudz = np.gradient(u[ok], z[ok]) if ok.sum() >= 3 else np.full(ok.sum(), np.nan)
+            nu_measured = g * s0 * (H - z[ok]) / dudz
+        out["profile"] = dict(x=vp["x"], z=z[ok].tolist(), u=u[ok].tolist(), a=a, b=b, rms=rms,
+                              a_over_u_star=a / out["u_star"], c_e=float(c_e),
+                              nu_e22=cal.eddy_viscosity(z[ok], H, s0, a, g).tolist(),
+                              nu_measured=nu_measured.tolist(),
+                              nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
+                              u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
+        break
+    return out
+
+
+def text(r):
+    """A readable report of :func:`analyse`'s dict."""
+    lines = [
+        f"file           {r['path']}  (t = {r['t0']:.4g} .. {r['t1']:.4g} s, {r['records']} records)",
+        f"uniform reach  x = {r['x0']:.4g} .. {r['x1']:.4g} m ({r['stations']} stations); depth varies "
+        f"{100 * r['depth_time_range']:.2g} % in time, velocity {100 * r['velocity_x_range']:.2g} % along x",
+        f"flow           H = {r['depth']:.4g} m, V = {r['velocity']:.4g} m/s, q = {r['q']:.4g} m^2/s, "
+        f"mean density {r['density']:.6g} kg/m^3",
+        f"friction       n = {r['manning_n']:.4g} (E8), k_s = {r['ks']:.3g} m (E12), v* = {r['u_star']:.4g} m/s "
+        f"(E10), D_a = {r['d_a']:.4g} (E13)",
+    ]
+    p = r.get("profile")
+    if p:
+        lines.append(f"log law E19    at x = {p['x']:g} m: a = {p['a']:.4g} m/s, b = {p['b']:.4g} m/s "
+                     f"(rms {p['rms']:.3g} m/s over {len(p['z'])} layers), a/v* = {p['a_over_u_star']:.3g} "
+                     f"(theory 1/kappa = 2.5), C_e = {p['c_e']:.3g} (E24, E25)")
+    else:
+        lines.append("log law E19    no vertical profile station inside the uniform reach")
+    return "\n".join(lines)
+
+
+def plot(r, png):
+    """Vertical velocity and eddy-viscosity profiles against the log law (like
+    the paper's Figure 8)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    p = r["profile"]
+    if not p:
+        raise AnalysisError("no vertical profile inside the uniform reach to draw")
+    z = np.array(p["z"])
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    ax1.plot(p["u"], z, "o", label="SPH")
+    zz = np.linspace(z.min(), r["depth"], 100)
+    ax1.plot(p["a"] * np.log(zz / r["ks"]) + p["b"], zz, "-", label=f"E19 fit a = {p['a']:.3g}, b = {p['b']:.3g}")
+    ax1.plot(r["u_star"] * (np.log(zz / r["ks"]) / cal.KAPPA + cal.LOG_LAW_B), zz, "--", label="log law E9")
+    ax1.set_xlabel("u (m/s)")
+    ax1.set_ylabel("z above bed (m)")
+    ax1.legend(fontsize=8)
+    ax2.plot(p["nu_measured"], z, "o", label="SPH, g S0 (H - z) / (du/dz)")
+    ax2.plot(cal.eddy_viscosity(zz, r["depth"], r["slope"], p["a"]), zz, "-", label="E22 with fitted a")
+    ax2.plot(cal.KAPPA * r["u_star"] * zz * (1 - zz / r["depth"]), zz, "--", label="log law: kappa v* z (1 - z/H)")
+    ax2.set_xlabel("eddy viscosity (m^2/s)")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"H = {r['depth']:.3g} m, V = {r['velocity']:.3g} m/s, n = {r['manning_n']:.3g}, "
+                 f"D_a = {r['d_a']:.3g}, C_rough = {r['c_rough']:g}")
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,118 @@
+"""``mpisph calibrate``: the C_rough that gives a target Manning n, found by
+short periodic-reach runs.
+
+E31 alone recovers the paper's own C_rough only to about 20 % (median), so
+this iterates: run a periodic reach at the target depth with a trial C_rough,
+measure its uniform flow (mpisph.analysis: the last quarter of the run must be
+steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough by the
+secant method on log C against log n (one step of n ~ C^(1/2) first: the wall
+stress rho C_rough v^2 balances the pull, so V ~ C^(-1/2) and n ~ C^(1/2)),
+starting from the E31 estimate, until |n_sim / n_target - 1| <= tol.
+
+Every rank runs the loop (launch it under mpiexec like ``run``): each reach
+is a collective simulation; rank 0 analyses the profiles and broadcasts.
+"""
+import json
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+from . import calibration as cal
+from . import design as des
+
+
+def reach_design(n, slope, dx, alpha, q=None, depth=None):
+    """The design dict of the trial reaches: the target depth (given, or the
+    normal depth of q) and its Manning velocity."""
+    if depth is None:
+        depth = float(cal.normal_depth(q, n, slope))
+    v = float(cal.manning_n(depth, 1.0, slope) / n)
+    d = cal.design(depth * v, n, slope, alpha=alpha, dx=dx)
+    return d
+
+
+def run_reach(scene_text, folder, comm, log):
+    from decomposition.comm import SlabDecomposition
+    from . import output
+    from .scene import from_dict
+    from .simulation import Simulation
+    scene = from_dict(tomllib.loads(scene_text), str(folder / "scene.toml"))
+    if comm.rank == 0:
+        output.prepare_folder(folder, True)
+        (folder / "scene.toml").write_text(scene_text)
+        output.write_marker(folder, "running", scene=str(folder / "scene.toml"), ranks=comm.size)
+    comm.Barrier()
+    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), folder, log=log)
+    t0 = time.perf_counter()
+    sim.run()
+    wall = time.perf_counter() - t0
+    if comm.rank == 0:
+        output.write_marker(folder, "complete", scene=str(folder / "scene.toml"), ranks=comm.size,
+                            wall_seconds=wall, steps=sim.stepper.step_count)
+    return wall
+
+
+def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max_iter=8, length=None,
+              end_s=None, out="runs/calibrate", comm=None, log=sys.stdout, c0=None):
+    """Iterate periodic reaches; returns dict(c_rough, n, iterations=[...], converged, scene_text)."""
+    from decomposition.comm import world
+    comm = comm or world()
+    out = Path(out)
+    d = reach_design(n_target, slope, dx, alpha, q=q, depth=depth)
+    c = d["c_rough"] if c0 is None else c0
+    if not c > 0:
+        raise ValueError(f"E31 gives no positive C_rough here (got {c}); pass a start value")
+    history = []
+    say = (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
+    say(f"[calibrate] target n = {n_target:g} at H = {d['depth']:.4g} m, S0 = {slope:g}, dx = {dx:g} m, "
+        f"alpha = {d['alpha']:g}; E31 start C_rough = {c:.5g}")
+    text = None
+    for it in range(1, max_iter + 1):
+        dd = dict(d, c_rough=c)
+        text = des.scene_text(dd, "periodic", length, name=f"calibrate_{it}", end_s=end_s)
+        folder = out / f"iter{it}"
+        wall = run_reach(text, folder, comm, None)
+        res, err = None, None
+        if comm.rank == 0:
+            from .analysis import AnalysisError, analyse
+            try:
+                res = analyse(folder / "profiles.h5")
+            except AnalysisError as exc:
+                err = str(exc)
+        res, err = comm.bcast((res, err), root=0)
+        if err:
+            say(f"[calibrate] iteration {it}: C_rough = {c:.5g}: {err}")
+            history.append(dict(iteration=it, c_rough=c, n=math.nan, wall_s=wall, error=err))
+            break
+        n_sim = res["manning_n"]
+        history.append(dict(iteration=it, c_rough=c, n=n_sim, depth=res["depth"], velocity=res["velocity"],
+                            wall_s=wall, folder=str(folder)))
+        say(f"[calibrate] iteration {it}: C_rough = {c:.5g} -> n = {n_sim:.5g} ({100 * (n_sim / n_target - 1):+.2f} %), "
+            f"H = {res['depth']:.4g} m, V = {res['velocity']:.4g} m/s, {wall:.0f} s wall")
+        if abs(n_sim / n_target - 1) <= tol:
+            break
+        ok = [h for h in history if h["n"] == h["n"]]
+        if len(ok) >= 2 and ok[-1]["n"] != ok[-2]["n"] and ok[-1]["c_rough"] != ok[-2]["c_rough"]:
+            (c1, n1), (c2, n2) = (ok[-2]["c_rough"], ok[-2]["n"]), (ok[-1]["c_rough"], ok[-1]["n"])
+            p = math.log(n2 / n1) / math.log(c2 / c1)            # local exponent d ln n / d ln C
+            p = min(max(p, 0.1), 2.0)                            # keep the step sane
+        else:
+            p = 0.5
+        c = c * (n_target / n_sim) ** (1.0 / p)
+    last = history[-1]
+    converged = last["n"] == last["n"] and abs(last["n"] / n_target - 1) <= tol
+    final = des.scene_text(dict(d, c_rough=last["c_rough"]), "periodic", length, name="calibrated", end_s=end_s)
+    total = sum(h["wall_s"] for h in history)
+    say(f"[calibrate] {'converged' if converged else 'NOT converged'} after {len(history)} runs "
+        f"({total:.0f} s wall): C_rough = {last['c_rough']:.5g}, n = {last['n']:.5g} "
+        f"(E31 gave {d['c_rough']:.5g})")
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "calibration.json").write_text(json.dumps(dict(target_n=n_target, slope=slope, dx=dx, alpha=d["alpha"],
+                                                              depth=d["depth"], e31_c_rough=d["c_rough"],
+                                                              converged=converged, iterations=history,
+                                                              wall_s=total), indent=1))
+    return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history,
+                scene_text=final, e31=d["c_rough"], wall_s=total)

@@ -1,0 +1,186 @@
+"""Reproduce rows of the paper's Table 1 (and Table 2) with periodic reaches.
+
+    .venv/bin/python scripts/table1.py --rows 0.004:2 0.008:20 ... [--table 1|2]
+        [--dx 0.1] [--h-over-dx 1.2] [--length 2] [--relaxations 4] [--out runs/table1]
+        [--csv docs/table1.csv] [--md docs/table1.md] [--png docs/table1.png] [--analyse-only]
+    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/table1.py ...     (each reach on 2 ranks)
+
+Each row (C_rough:q, as in cases/reference/table1_calibration.csv; for
+Table 2 alpha:C_rough:q) runs a streamwise-periodic reach with the row's
+C_rough and alpha (0.01 for Table 1), dx, and the same model parameters for
+every row (h/dx, d0, c_s rule: set once here, never per row), filled to the
+paper's depth H and started at q / H.  A periodic reach holds its volume, so
+its depth is imposed; what it measures is the friction law: the uniform
+velocity V_sim, hence n_sim = H^(2/3) S0^(1/2) / V_sim (E8).  The depth that
+carries the row's q under that law, H_sim = (q n_sim / S0^(1/2))^(3/5), is
+compared with the paper's H (an error in n shows in H times 0.6).
+
+Writes a CSV and a Markdown table (H, V, n simulated against the paper, with
+relative errors, and the run cost), and a figure of n against D_a grouped by
+C_rough, the simulated points over the paper's (like the paper's Figures 5
+and 9); for Table 2, a/v* against D_a per alpha (Figure 7).
+"""
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mpisph import calibration as cal  # noqa: E402
+from mpisph import design as des  # noqa: E402
+
+S0 = 0.01
+TABLES = {1: ROOT / "cases" / "reference" / "table1_calibration.csv",
+          2: ROOT / "cases" / "reference" / "table2_calibration.csv"}
+
+
+def read_table(which):
+    with open(TABLES[which]) as fh:
+        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def pick(rows, keys, which):
+    out = []
+    for key in keys:
+        parts = [float(p) for p in key.split(":")]
+        names = ("c_rough", "q_m2s") if which == 1 else ("alpha", "c_rough", "q_m2s")
+        if len(parts) != len(names):
+            raise SystemExit(f"table1.py: error: row {key!r}: expected {':'.join(names)}")
+        hit = [r for r in rows if all(abs(r[n] - p) <= 1e-12 * max(1, abs(p)) for n, p in zip(names, parts))]
+        if not hit:
+            raise SystemExit(f"table1.py: error: no row {key!r} in {TABLES[which]}")
+        out.append(hit[0])
+    return out
+
+
+def reach_scene(row, dx, h_over_dx, length, relaxations, name):
+    alpha = row.get("alpha", 0.01)
+    depth, q = row["depth_m"], row["q_m2s"]
+    v = q / depth
+    d = dict(q=q, n=cal.manning_n(depth, v, S0), slope=S0, depth=depth, velocity=v, dx=dx, d_a=dx / depth,
+             alpha=alpha, similarity=cal.similarity_number(alpha, dx / depth), c_rough=row["c_rough"])
+    end = relaxations * v / (2 * 9.81 * S0)
+    return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx)
+
+
+def run_row(text, folder, comm):
+    from mpisph.calibrate import run_reach
+    return run_reach(text, folder, comm, None)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", nargs="+", required=True, help="rows as C_rough:q (Table 2: alpha:C_rough:q)")
+    ap.add_argument("--table", type=int, choices=(1, 2), default=1)
+    ap.add_argument("--dx", type=float, default=0.1)
+    ap.add_argument("--h-over-dx", type=float, default=des.H_OVER_DX)
+    ap.add_argument("--length", type=float, default=2.0, help="reach length (m)")
+    ap.add_argument("--relaxations", type=float, default=4.0, help="run length in units of V / (2 g S0)")
+    ap.add_argument("--out", default="runs/table1")
+    ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
+    ap.add_argument("--analyse-only", action="store_true", help="analyse existing runs, run nothing")
+    a = ap.parse_args(argv)
+    from decomposition.comm import world
+    from mpisph.analysis import AnalysisError, analyse
+    comm = world()
+    rows = pick(read_table(a.table), a.rows, a.table)
+    out = Path(a.out)
+    results = []
+    for row in rows:
+        tag = "_".join(f"{row[k]:g}" for k in (("c_rough", "q_m2s") if a.table == 1 else ("alpha", "c_rough", "q_m2s")))
+        folder = out / f"row_{tag}"
+        wall = math.nan
+        if not a.analyse_only:
+            text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}")
+            t0 = time.perf_counter()
+            run_row(text, folder, comm)
+            wall = time.perf_counter() - t0
+        res = err = None
+        if comm.rank == 0:
+            try:
+                res = analyse(folder / "profiles.h5")
+            except AnalysisError as exc:
+                err = str(exc)
+            if math.isnan(wall) and (folder / "run.json").exists():
+                wall = json.loads((folder / "run.json").read_text()).get("wall_seconds", math.nan)
+        res, err = comm.bcast((res, err), root=0)
+        r = dict(row=tag, c_rough=row["c_rough"], q=row["q_m2s"], alpha=row.get("alpha", 0.01), d_a=a.dx / row["depth_m"],
+                 H_paper=row["depth_m"], wall_s=wall)
+        if err:
+            r.update(error=err)
+        else:
+            n_sim = res["manning_n"]
+            h_sim = float(cal.normal_depth(row["q_m2s"], n_sim, S0))
+            r.update(V_sim=res["velocity"], V_paper=row["q_m2s"] / row["depth_m"], n_sim=n_sim,
+                     n_paper=row.get("manning_n", math.nan), H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
+                     a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
+                     a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]))
+            r["n_err"] = r["n_sim"] / r["n_paper"] - 1 if r["n_paper"] == r["n_paper"] else math.nan
+        results.append(r)
+        if comm.rank == 0:
+            msg = r.get("error") or (f"H_sim {r['H_sim']:.4g} m vs {r['H_paper']:.4g} ({100 * r['H_err']:+.1f} %), "
+                                     f"n {r['n_sim']:.4g} vs {r['n_paper']:.4g}")
+            print(f"[table1] row {tag}: {msg}, {wall:.0f} s wall", flush=True)
+    if comm.rank == 0:
+        write_outputs(results, a)
+    return 0
+
+
+def write_outputs(results, a):
+    import numpy as np
+    keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_sim", "H_err", "V_paper", "V_sim", "n_paper",
+            "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
+    if a.csv:
+        with open(a.csv, "w", newline="") as fh:
+            w = csv.DictWriter(fh, keys, extrasaction="ignore")
+            w.writeheader()
+            w.writerows(results)
+    errs = [abs(r["H_err"]) for r in results if "H_err" in r]
+    summary = (f"{len(results)} rows, median |H error| {100 * np.median(errs):.1f} %, worst {100 * max(errs):.1f} %"
+               if errs else f"{len(results)} rows, none analysed")
+    print(f"[table1] {summary}")
+    if a.md:
+        lines = ["| C_rough | q (m²/s) | α | D_a | H paper (m) | H sim (m) | H error | V sim (m/s) | n paper | n sim | "
+                 "n error | wall (s) |", "|" + "---|" * 12]
+        for r in results:
+            if "error" in r:
+                lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
+                             f"— | — | — | — | — | {r['error'][:60]} | {r['wall_s']:.0f} |")
+                continue
+            lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
+                         f"{r['H_sim']:.3f} | {100 * r['H_err']:+.1f} % | {r['V_sim']:.3f} | {r['n_paper']:.4g} | "
+                         f"{r['n_sim']:.4g} | {100 * r['n_err']:+.1f} % | {r['wall_s']:.0f} |")
+        lines += ["", summary]
+        Path(a.md).write_text("\n".join(lines) + "\n")
+    if a.png:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        paper = read_table(a.table)
+        groups = sorted({r["c_rough"] for r in paper}) if a.table == 1 else sorted({r["alpha"] for r in paper})
+        key = "c_rough" if a.table == 1 else "alpha"
+        ycol = "manning_n" if a.table == 1 else "a_over_u_star"
+        ysim = "n_sim" if a.table == 1 else "a_over_u_star"
+        for i, gval in enumerate(groups):
+            col = f"C{i % 10}"
+            pts = [r for r in paper if r[key] == gval]
+            ax.plot([r["d_a"] for r in pts], [r[ycol] for r in pts], "o", mfc="none", color=col,
+                    label=f"paper {key} = {gval:g}")
+            sim = [r for r in results if r[key if a.table == 1 else "alpha"] == gval and ysim in r]
+            if sim:
+                ax.plot([r["d_a"] for r in sim], [r[ysim] for r in sim], "s", color=col, label=f"mpisph {gval:g}")
+        ax.set_xlabel("D_a = dx / H")
+        ax.set_ylabel("Manning n" if a.table == 1 else "a / v*")
+        ax.legend(fontsize=7, ncol=2)
+        fig.tight_layout()
+        fig.savefig(a.png, dpi=120)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
