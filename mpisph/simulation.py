@@ -39,10 +39,11 @@ def estimate(scene):
 class Simulation:
     """One run of a scene on the ranks of ``decomp``'s communicator."""
 
-    def __init__(self, scene, decomp_factory, folder=None, log=sys.stdout):
+    def __init__(self, scene, decomp_factory, folder=None, log=sys.stdout, fuse=True):
         self.scene = scene
         self.log = log
-        self.effects = effects_mod.build(scene)
+        # fuse: pressure and artificial viscosity in one pair loop (effects.fused)
+        self.effects = effects_mod.build(scene, fuse=fuse)
         radius = max([e.radius() for e in self.effects] + [scene.h])
         dom = scene.domain
         length = dom.x_max_m - dom.x_min_m

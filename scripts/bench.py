@@ -83,13 +83,16 @@ def pair_count(sim):
     return total
 
 
-def run_case(n_target, steps, kernel, comm=None, case="dam_break"):
+PAIR_LOOPS = ("pressure", "artificial_viscosity", "pressure+artificial_viscosity")
+
+
+def run_case(n_target, steps, kernel, comm=None, case="dam_break", fuse=True):
     import numba
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = comm or world()
     sc = CASES[case](n_target, kernel)
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None, fuse=fuse)
     sim.rebalance_every = 0
     for _ in range(3):                        # warm-up (compiled already by the cache)
         sim.stepper.step()
@@ -104,9 +107,11 @@ def run_case(n_target, steps, kernel, comm=None, case="dam_break"):
     wall = time.perf_counter() - t0
     pairs = comm.allreduce(pairs_local)
     n = sim.n_global
-    loops = sum(1 for e in sim.effects if e.name in ("pressure", "artificial_viscosity"))
+    # pair evaluations: each (i, j) within the support, once per fluid pair
+    # loop that visits it (1 when fused, 2 when not) and per RK stage
+    loops = sum(1 for e in sim.effects if e.name in PAIR_LOOPS)
     timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
-    return dict(case=case, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
+    return dict(case=case, fused=loops == 1, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
                 psteps=n * steps / wall, pairs_per_s=pairs * 3 * loops * steps / wall,
                 pairs_per_particle=pairs / n, timers_ms={k: 1e3 * v for k, v in timers.items()},
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
@@ -118,6 +123,7 @@ def show(r):
     step_ms = 1e3 * r["wall"] / r["steps"]
     parts = "  ".join(f"{k} {v:.1f}" for k, v in sorted(t.items(), key=lambda kv: -kv[1]))
     print(f"  {r['case']:<9s} {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  {r['kernel']:<11s} "
+          f"{'fused' if r.get('fused') else 'split':5s} "
           f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
           f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
           f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
@@ -131,6 +137,8 @@ def main():
     ap.add_argument("--steps", type=int, default=0, help="steps per run (default: ~2e6 particle-steps)")
     ap.add_argument("--kernels", nargs="+", default=["gaussian"])
     ap.add_argument("--cases", nargs="+", default=["dam_break"], choices=list(CASES))
+    ap.add_argument("--split", action="store_true",
+                    help="also time pressure and viscosity as two pair loops (the unfused reference)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -146,11 +154,18 @@ def main():
     for case, n, kernel in ((c, n, k) for c in args.cases for n in args.sizes for k in args.kernels):
             steps = args.steps or max(3, int(2e6 / n))
             base = None
+            if args.split:
+                numba.set_num_threads(1)
+                r = run_case(n, steps, kernel, case=case, fuse=False)
+                show(r)
+                split = r["wall"]
             for threads in (1, 2):
                 numba.set_num_threads(threads)
                 r = run_case(n, steps, kernel, case=case)
                 show(r)
                 base = base or r["wall"]
+                if threads == 1 and args.split:
+                    print(f"      fused vs split pair loops, 1 x 1: {split / r['wall']:.2f}x")
                 if threads == 2:
                     print(f"      speed-up 1 rank x 2 threads vs 1 x 1: {base / r['wall']:.2f}")
             numba.set_num_threads(1)

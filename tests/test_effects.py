@@ -9,7 +9,7 @@ from mpisph.scene import load
 from conftest import CASES, run_scene
 
 PAIR_KERNELS = {"pressure": "continuity_pressure", "artificial_viscosity": "artificial_viscosity",
-                "lennard_jones_walls": "lennard_jones_walls"}
+                "lennard_jones_walls": "lennard_jones_walls", "pressure+artificial_viscosity": "pressure_viscosity"}
 
 
 @pytest.fixture
@@ -41,8 +41,13 @@ def test_effect_left_out_is_never_called(counted, left_out):
     names = {"gravity": "add_gravity", "initial_damping": "add_damping"}
     kname = PAIR_KERNELS.get(left_out) or names[left_out]
     assert counted[kname] == 0
-    # every named effect did run: 3 steps x 3 stages
-    for e in scene.effects:
+    # every named effect did run: 3 steps x 3 stages; pressure and viscosity
+    # together run as the one fused loop (effects.fused), never separately
+    ran = list(scene.effects)
+    if "pressure" in ran and "artificial_viscosity" in ran:
+        ran = [e for e in ran if e not in ("pressure", "artificial_viscosity")] + ["pressure+artificial_viscosity"]
+        assert counted["continuity_pressure"] == counted["artificial_viscosity"] == 0
+    for e in ran:
         assert counted[PAIR_KERNELS.get(e) or names[e]] == 9
 
 

@@ -107,3 +107,39 @@ def test_kernels_do_not_import_mpi4py():
             "mpisph.kernels.smoothing, mpisph.effects; "
             "sys.exit(1 if 'mpi4py' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+@pytest.mark.parametrize("kernel", [GAUSSIAN, WENDLAND_C2])
+def test_fused_pair_loop_equals_the_two_loops(kernel):
+    """pressure_viscosity gives the sums of continuity_pressure followed by
+    artificial_viscosity (rounding order aside) on a disordered, moving block."""
+    from mpisph.kernels import pairs
+    rng = np.random.default_rng(3)
+    dx, h = 0.1, 0.12
+    gx, gy = np.meshgrid(np.arange(20) * dx, np.arange(12) * dx)
+    x = gx.ravel() + 0.02 * rng.standard_normal(gx.size)
+    y = gy.ravel() + 0.02 * rng.standard_normal(gx.size)
+    n = len(x)
+    vx, vy = rng.standard_normal(n), rng.standard_normal(n)
+    rho = 1000 * (1 + 0.01 * rng.standard_normal(n))
+    pr = 1e5 * (rho / 1000 - 1) / rho ** 2
+    snd = 30 * (rho / 1000) ** 3
+    mass = rho * dx * dx
+    support = SUPPORT_OVER_H[kernel] * h
+    cs = support
+    nx, ny = int(np.ceil(2.5 / cs)), int(np.ceil(1.7 / cs))
+    x0, y0 = -0.3, -0.3
+    start = np.zeros(nx * ny + 1, np.int64)
+    order = np.zeros(n, np.int64)
+    ids = np.arange(n, dtype=np.int64)
+    kgrid.bin_particles(x, y, ids, n, x0, y0, 1 / cs, 0, nx, ny, start, order)
+    grid = (x0, y0, 1 / cs, 0, nx, ny, start, order)
+    out1 = [np.zeros(n) for _ in range(4)]
+    pairs.continuity_pressure(n, x, y, vx, vy, pr, mass, *grid, h, kernel, support, out1[0], out1[1], out1[2])
+    pairs.artificial_viscosity(n, x, y, vx, vy, rho, snd, mass, *grid, h, kernel, support, 0.05, 0.1,
+                               out1[1], out1[2], out1[3])
+    out2 = [np.zeros(n) for _ in range(4)]
+    pairs.pressure_viscosity(n, x, y, vx, vy, rho, pr, snd, mass, *grid, h, kernel, support, 0.05, 0.1, *out2)
+    for a, b in zip(out1, out2):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(a).max())
+    assert np.abs(out1[3]).max() > 0                # the viscous part was exercised

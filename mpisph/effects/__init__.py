@@ -18,6 +18,7 @@ from .base import Effect  # noqa: F401  (re-exported for effect modules)
 from .damping import InitialDamping
 from .density import DensityFilter, HydrostaticReinit
 from .friction import Friction
+from .fused import PressureViscosity
 from .inflow import Inflow
 from .outflow import Outflow
 from .gravity import Gravity
@@ -29,6 +30,18 @@ EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, Len
                                        DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping)}
 
 
-def build(scene):
-    """Effect objects for exactly the effects the scene names, in its order."""
-    return [EFFECTS[name](scene) for name in scene.effects]
+def build(scene, fuse=True):
+    """Effect objects for exactly the effects the scene names, in its order.
+
+    With ``fuse`` (the default), pressure and artificial viscosity share one
+    pair loop when both are named (effects.fused); the sums are the same up
+    to rounding order."""
+    effects = [EFFECTS[name](scene) for name in scene.effects]
+    names = [e.name for e in effects]
+    if fuse and "pressure" in names and "artificial_viscosity" in names:
+        p = effects[names.index("pressure")]
+        v = effects[names.index("artificial_viscosity")]
+        at = min(names.index("pressure"), names.index("artificial_viscosity"))
+        rest = [e for e in effects if e is not p and e is not v]
+        effects = rest[:at] + [PressureViscosity(p, v)] + rest[at:]
+    return effects

@@ -21,10 +21,14 @@ class Pressure(Effect):
     def radius(self):
         return self.support
 
-    def rates(self, ctx):
-        f, g = ctx.fluid, ctx.grid
+    def prepare(self, ctx):
+        f = ctx.fluid
         # E3 on owned and halo particles: the halo carries rho, not p
         integrate.tait_pressure_factor(f.n_total, f.rho, self.rho0, self.b, self.gamma, f.p, f.pr)
+
+    def rates(self, ctx):
+        f, g = ctx.fluid, ctx.grid
+        self.prepare(ctx)
         pairs.continuity_pressure(f.n_owned, f.x, f.y, f.vx, f.vy, f.pr, f.mass,
                                   g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
                                   self.h, self.kernel, self.support,

@@ -25,9 +25,13 @@ class ArtificialViscosity(Effect):
     def radius(self):
         return self.support
 
+    def prepare(self, ctx):
+        f = ctx.fluid
+        integrate.sound_speed(f.n_total, f.rho, self.rho0, self.c_s, self.gamma, f.c)
+
     def rates(self, ctx):
         f, g = ctx.fluid, ctx.grid
-        integrate.sound_speed(f.n_total, f.rho, self.rho0, self.c_s, self.gamma, f.c)
+        self.prepare(ctx)
         pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.c, f.mass,
                                    g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
                                    self.h, self.kernel, self.support,
