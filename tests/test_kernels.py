@@ -139,7 +139,10 @@ def test_fused_pair_loop_equals_the_two_loops(kernel):
     pairs.artificial_viscosity(n, x, y, vx, vy, rho, snd, mass, *grid, h, kernel, support, 0.05, 0.1,
                                out1[1], out1[2], out1[3])
     out2 = [np.zeros(n) for _ in range(4)]
-    pairs.pressure_viscosity(n, x, y, vx, vy, rho, pr, snd, mass, *grid, h, kernel, support, 0.05, 0.1, *out2)
+    nb = np.zeros((n, pairs.NB_FIELDS))
+    pairs.pack_neighbours(n, order, x, y, vx, vy, pr, snd, rho, mass, nb)
+    pairs.pressure_viscosity(n, x, y, vx, vy, rho, pr, snd, nb, order, *grid[:-1], h, kernel, support, 0.05, 0.1,
+                             *out2)
     for a, b in zip(out1, out2):
         assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(a).max())
     assert np.abs(out1[3]).max() > 0                # the viscous part was exercised

@@ -14,6 +14,7 @@ import math
 from ..jit import pjit, prange
 from .grid import cell_index
 from .smoothing import f as kernel_f
+from .smoothing import f_r2 as kernel_f_r2
 
 
 @pjit
@@ -124,17 +125,44 @@ def artificial_viscosity(n_owned, x, y, vx, vy, rho, snd, mass,
         mu_max[i] = m_max
 
 
+NB_FIELDS = 8
+"""Columns of the packed neighbour array: x, y, vx, vy, p/rho^2, c, rho, m."""
+
+
 @pjit
-def pressure_viscosity(n_owned, x, y, vx, vy, rho, pr, snd, mass,
-                       x0, y0, inv_cs, col0, nx, ny, cell_start, order,
+def pack_neighbours(n_total, order, x, y, vx, vy, pr, snd, rho, mass, nb):
+    """Row k of ``nb`` holds what a pair loop reads of particle ``order[k]``.
+
+    One 64-byte row per particle, in cell order: the particles of a cell
+    column are contiguous, so a neighbour costs one cache line instead of
+    eight scattered loads (one per field).
+    """
+    for k in prange(n_total):
+        j = order[k]
+        nb[k, 0] = x[j]
+        nb[k, 1] = y[j]
+        nb[k, 2] = vx[j]
+        nb[k, 3] = vy[j]
+        nb[k, 4] = pr[j]
+        nb[k, 5] = snd[j]
+        nb[k, 6] = rho[j]
+        nb[k, 7] = mass[j]
+
+
+@pjit
+def pressure_viscosity(n_owned, x, y, vx, vy, rho, pr, snd, nb, order,
+                       x0, y0, inv_cs, col0, nx, ny, cell_start,
                        h, kernel, support, alpha, beta,
                        drho, ax, ay, mu_max):
     """E1, the pressure term of E2 and E4-E5 in one pass over the pairs.
 
     The same sums as :func:`continuity_pressure` followed by
     :func:`artificial_viscosity`, sharing the neighbour scan, the distance
-    and the kernel gradient of each pair (the two loops cost 1.7-1.9 times
-    this one).  Used when a scene has both effects.
+    and the kernel gradient of each pair (the two loops cost 1.5-1.9 times
+    this one).  Used when a scene has both effects.  Neighbours are read
+    from ``nb`` (:func:`pack_neighbours`); the three cells of a neighbour
+    column are one contiguous range of it, visited in the same order as the
+    cell-by-cell loops, so the sums are the same bit for bit.
     """
     support2 = support * support
     eta2 = 0.01 * h * h
@@ -151,37 +179,34 @@ def pressure_viscosity(n_owned, x, y, vx, vy, rho, pr, snd, mass,
         s_ax = 0.0
         s_ay = 0.0
         m_max = 0.0
+        jy_lo = iy - 1 if iy > 0 else 0
+        jy_hi = iy + 1 if iy < ny - 1 else ny - 1
         for jx in range(ix - 1, ix + 2):
             if jx < 0 or jx >= nx:
                 continue
-            for jy in range(iy - 1, iy + 2):
-                if jy < 0 or jy >= ny:
+            for k in range(cell_start[jx * ny + jy_lo], cell_start[jx * ny + jy_hi + 1]):
+                x_ij = xi - nb[k, 0]
+                y_ij = yi - nb[k, 1]
+                r2 = x_ij * x_ij + y_ij * y_ij
+                if r2 >= support2:
                     continue
-                c = jx * ny + jy
-                for k in range(cell_start[c], cell_start[c + 1]):
-                    j = order[k]
-                    if j == i:
-                        continue
-                    x_ij = xi - x[j]
-                    y_ij = yi - y[j]
-                    r2 = x_ij * x_ij + y_ij * y_ij
-                    if r2 >= support2:
-                        continue
-                    f_ij = kernel_f(math.sqrt(r2), h, kernel)
-                    m_j = mass[j]
-                    vr = (vxi - vx[j]) * x_ij + (vyi - vy[j]) * y_ij
-                    # E1
-                    s_rho += m_j * vr * f_ij
-                    # E2: pressure, plus E4 Pi_ij for approaching pairs
-                    coef = pr_i + pr[j]
-                    if vr < 0.0:
-                        mu = h * vr / (r2 + eta2)                      # E5
-                        if -mu > m_max:
-                            m_max = -mu
-                        coef += (-alpha * 0.5 * (c_i + snd[j]) * mu + beta * mu * mu) / (0.5 * (rho_i + rho[j]))
-                    c_ij = m_j * coef * f_ij
-                    s_ax -= c_ij * x_ij
-                    s_ay -= c_ij * y_ij
+                if order[k] == i:
+                    continue
+                f_ij = kernel_f_r2(r2, h, kernel)
+                m_j = nb[k, 7]
+                vr = (vxi - nb[k, 2]) * x_ij + (vyi - nb[k, 3]) * y_ij
+                # E1
+                s_rho += m_j * vr * f_ij
+                # E2: pressure, plus E4 Pi_ij for approaching pairs
+                coef = pr_i + nb[k, 4]
+                if vr < 0.0:
+                    mu = h * vr / (r2 + eta2)                      # E5
+                    if -mu > m_max:
+                        m_max = -mu
+                    coef += (-alpha * 0.5 * (c_i + nb[k, 5]) * mu + beta * mu * mu) / (0.5 * (rho_i + nb[k, 6]))
+                c_ij = m_j * coef * f_ij
+                s_ax -= c_ij * x_ij
+                s_ay -= c_ij * y_ij
         drho[i] += s_rho
         ax[i] += s_ax
         ay[i] += s_ay

@@ -50,3 +50,16 @@ def f(r, h, kernel):
     t = 1.0 - 0.5 * q
     # dW/dr = 7/(4 pi h^2) * (-5 q) t^3 / h
     return -35.0 / (4.0 * math.pi * h * h * h * h) * t * t * t
+
+
+@jit
+def f_r2(r2, h, kernel):
+    """F as a function of r^2 (the pair loops' form): the Gaussian needs no
+    square root, exp(-r^2/h^2) directly.  Same values as :func:`f` to
+    rounding; zero beyond the support."""
+    h2 = h * h
+    if kernel == GAUSSIAN:
+        if r2 >= 9.0 * h2:
+            return 0.0
+        return -2.0 / (math.pi * h2 * h2) * math.exp(-r2 * (1.0 / h2))
+    return f(math.sqrt(r2), h, kernel)
