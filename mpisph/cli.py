@@ -4,8 +4,10 @@ Launch in parallel with ``mpiexec -n N python -m mpi4py -m mpisph run SCENE``
 (``-m mpi4py`` makes an uncaught error on one rank abort every rank; the
 driver also aborts all ranks itself when one fails).
 
-Exit codes: 0 success, 2 bad input (scene, options, output folder),
-1 a failure during the run.
+Exit codes: 0 success (also a run stopped by --stop-after-steps, with a
+checkpoint), 2 bad input (scene, options, output folder, restart folder),
+1 a failure during the run, 143 stopped by SIGTERM or SIGINT after writing a
+checkpoint (go on with ``--restart``).
 """
 import argparse
 import sys
@@ -23,6 +25,16 @@ def _parser():
     r.add_argument("scene", help="scene TOML file (see cases/)")
     r.add_argument("--out", help="run folder (default: the scene's output.folder)")
     r.add_argument("--force", action="store_true", help="replace an existing run folder")
+    r.add_argument("--restart", metavar="RUN_DIR",
+                   help="continue the run in RUN_DIR from its newest valid checkpoint (any rank count); "
+                        "the scene may change only time.end_s, [output] and [checkpoint]")
+    r.add_argument("--checkpoint-every", type=float, metavar="S",
+                   help="simulated seconds between checkpoints (overrides checkpoint.interval_s)")
+    r.add_argument("--checkpoint-wall", type=float, metavar="S",
+                   help="wall-clock seconds between checkpoints (overrides checkpoint.wall_interval_s)")
+    r.add_argument("--checkpoint-steps", type=int, metavar="N", help="also a checkpoint every N steps")
+    r.add_argument("--stop-after-steps", type=int, metavar="N",
+                   help="stop after N steps with a checkpoint (to split a run into jobs; go on with --restart)")
     c = sub.add_parser("check", help="print particle count, h, c_s, dt, memory and cost without running")
     c.add_argument("scene")
     sub.add_parser("warmup", help="compile the numba kernels once (serially) into the cache")
@@ -76,7 +88,7 @@ def main(argv=None):
         return _fail(str(exc))
     if args.cmd == "check":
         return check(scene)
-    return run(scene, args.out, args.force)
+    return run(scene, args)
 
 
 def check(scene):
@@ -161,37 +173,76 @@ def calibrate(args):
     return abort_on_error(go, comm=comm)
 
 
-def run(scene, out, force):
+def run(scene, args):
+    import signal
+
     from decomposition.comm import SlabDecomposition, abort_on_error, world
-    from . import output
+    from . import checkpoint, output
     from .simulation import Simulation
 
     comm = world()
-    folder = out or scene.output.folder
-    err = None
+    for name in ("checkpoint_every", "checkpoint_wall", "checkpoint_steps", "stop_after_steps"):
+        v = getattr(args, name)
+        if v is not None and not v >= (1 if name in ("checkpoint_steps", "stop_after_steps") else 0):
+            return _fail(f"--{name.replace('_', '-')} must be >= {1 if 'steps' in name else 0} (got {v})") \
+                if comm.rank == 0 else 2
+    restart = args.restart
+    folder = restart or args.out or scene.output.folder
+    err, ck_path = None, None
     if comm.rank == 0:
         try:
-            output.prepare_folder(folder, force)
-        except output.OutputError as exc:
+            if restart:
+                if args.out and args.out != restart:
+                    raise output.OutputError("--restart continues in its own folder; leave out --out")
+                ck_path = checkpoint.find(restart, scene)
+            else:
+                output.prepare_folder(folder, args.force)
+        except (output.OutputError, checkpoint.CheckpointError) as exc:
             err = str(exc)
-    err = comm.bcast(err, root=0)
+    err, ck_path = comm.bcast((err, ck_path), root=0)
     if err:
         return _fail(err) if comm.rank == 0 else 2
 
     def go():
         factory = lambda *a: SlabDecomposition(comm, *a)
         sim = Simulation(scene, factory, folder)
+        if args.checkpoint_every is not None:
+            sim.checkpoint_every_s = args.checkpoint_every
+        if args.checkpoint_wall is not None:
+            sim.checkpoint_every_wall_s = args.checkpoint_wall
+        if args.checkpoint_steps:
+            sim.checkpoint_every_steps = args.checkpoint_steps
+        sim.stop_after_steps = args.stop_after_steps
+
+        def on_signal(signum, frame):
+            sim.stop_requested = True        # checkpoint and stop at the end of this step
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(sig, on_signal)
+        if ck_path:
+            meta = sim.restore(ck_path)
         if comm.rank == 0:
-            output.write_marker(folder, "running", scene=scene.path, ranks=comm.size,
-                                numba_threads=_threads(), particles=sim.n_global)
+            info = dict(scene=scene.path, ranks=comm.size, numba_threads=_threads(), particles=sim.n_global)
+            if ck_path:
+                info.update(restarted_from=str(ck_path), restart_t=meta["t"], restart_step=meta["step"])
+            output.write_marker(folder, "running", **info)
+            how = f", restarted from {ck_path} (t = {meta['t']:.6g} s, step {meta['step']})" if ck_path else ""
             print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
-                  f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}", flush=True)
+                  f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
+                  flush=True)
         try:
             last = sim.run()
         except BaseException:
             if comm.rank == 0:
                 output.write_marker(folder, "failed", scene=scene.path)
             raise
+        if sim.stopped:
+            if comm.rank == 0:
+                output.write_marker(folder, "interrupted" if sim.stopped == "signal" else "stopped",
+                                    scene=scene.path, t=sim.stepper.t, step=sim.stepper.step_count,
+                                    checkpoint=str(sim.last_checkpoint))
+                print(f"[mpisph] stopped at t = {sim.stepper.t:.6g} s, step {sim.stepper.step_count}; "
+                      f"continue with: mpisph run {scene.path} --restart {folder}", flush=True)
+            return 143 if sim.stopped == "signal" else 0
         if comm.rank == 0:
             output.write_marker(folder, "complete", scene=scene.path, ranks=comm.size, numba_threads=_threads(),
                                 particles=sim.n_global, steps=sim.stepper.step_count, t_end=sim.stepper.t,

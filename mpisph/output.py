@@ -84,7 +84,7 @@ def use_mpio(decomp):
 class SnapshotWriter:
     """Writes particle snapshots to ``snapshots.h5`` and keeps ``snapshots.xdmf`` in step."""
 
-    def __init__(self, folder, scene, decomp, fields, parallel=None):
+    def __init__(self, folder, scene, decomp, fields, parallel=None, resume=None):
         self.folder = Path(folder)
         self.path = self.folder / "snapshots.h5"
         self.decomp = decomp
@@ -94,6 +94,18 @@ class SnapshotWriter:
         self.index = []    # (name, time, n) for the XDMF sidecar
         attrs = {f"scene.{k}": _attr(v) for k, v in scene.resolved().items()}
         attrs["scene_json"] = scene.to_json()
+        if resume is not None:
+            # a restart: keep the snapshots up to the checkpoint, drop those after it
+            self.index = [tuple(r) for r in resume]
+            self.count = len(self.index)
+            if decomp.rank == 0:
+                keep = {r[0] for r in self.index}
+                with h5py.File(self.path, "a") as h:
+                    for name in [k for k in h if k.startswith("snap_") and k not in keep]:
+                        del h[name]
+                self._xdmf()
+            decomp.barrier()
+            return
         if self.mpio:
             with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
                 h.attrs.update(attrs)

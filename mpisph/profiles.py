@@ -17,8 +17,10 @@ per-station sums are reduced over all ranks (an allreduce of a few arrays per
 record); then each rank writes the stations whose centre lies in its slab
 (``mpio`` driver, independent writes: an empty slab writes nothing and cannot
 hang the others), or rank 0 writes them all when h5py has no MPI.  Datasets
-have a fixed shape (records x stations, NaN until written), since ``resize``
-is collective and compression needs collective I/O.  The file is closed after
+are records x stations, NaN until written, sized for the scene's end time and
+grown (chunked, no compression: that would need collective I/O) when a
+restarted run goes on longer; ``resize`` is collective, so every rank does
+it inside the record's collective open.  The file is closed after
 every record, so a run that dies keeps every record written so far; the root
 attribute ``records`` says how many rows are valid.
 
@@ -39,7 +41,7 @@ FIELDS = {"depth": "m", "velocity": "m/s", "discharge": "m^2/s", "momentum": "kg
 
 
 class ProfileRecorder:
-    def __init__(self, folder, scene, decomp, parallel=None):
+    def __init__(self, folder, scene, decomp, parallel=None, resume=None):
         c = scene.profiles
         self.decomp = decomp
         self.path = os.path.join(folder, "profiles.h5")
@@ -53,6 +55,7 @@ class ProfileRecorder:
         self.vx_at = list(c.vertical_x_m)
         self.nz = max(1, int(math.ceil((scene.domain.y_max_m - c.bed_y_m) / self.dx)))
         self.n_rec = int(math.floor(scene.time.end_s / c.interval_s + 1e-9)) + 2
+        self.planned = self.n_rec
         self.count = 0
         self.mpio = use_mpio(decomp) if parallel is None else parallel
         attrs = {f"scene.{k}": _attr(v) for k, v in scene.resolved().items()}
@@ -61,23 +64,49 @@ class ProfileRecorder:
         def create(h):
             h.attrs.update(attrs)
             h.create_dataset("x", data=self.x).attrs["units"] = "m"
-            t = h.create_dataset("time", shape=(self.n_rec,), dtype="f8", fillvalue=np.nan)
+            # records grow along axis 0 (a restart may run longer than planned)
+            t = h.create_dataset("time", shape=(self.n_rec,), maxshape=(None,), chunks=(min(self.n_rec, 1024),),
+                                 dtype="f8", fillvalue=np.nan)
             t.attrs["units"] = "s"
             for name, unit in FIELDS.items():
-                h.create_dataset(name, shape=(self.n_rec, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
+                h.create_dataset(name, shape=(self.n_rec, len(self.x)), maxshape=(None, len(self.x)),
+                                 chunks=(1, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
             for i, xv in enumerate(self.vx_at):
                 g = h.create_group(f"vertical/{i}")
                 g.attrs["x_m"] = xv
                 g.create_dataset("z", data=(np.arange(self.nz) + 0.5) * self.dx).attrs["units"] = "m above the bed"
-                g.create_dataset("u", shape=(self.n_rec, self.nz), dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
-                g.create_dataset("z_mean", shape=(self.n_rec, self.nz), dtype="f8",
-                                 fillvalue=np.nan).attrs["units"] = "m above the bed"
+                g.create_dataset("u", shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
+                                 dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
+                g.create_dataset("z_mean", shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
+                                 dtype="f8", fillvalue=np.nan).attrs["units"] = "m above the bed"
+        if resume is not None:
+            # a restart: records up to the checkpoint stay, later ones are blanked
+            self.count = int(resume)
+            if decomp.rank == 0:
+                with h5py.File(self.path, "a") as h:
+                    h.attrs["records"] = self.count
+                    for name in self._datasets(h):
+                        if h[name].shape[0] > self.count:
+                            h[name][self.count:] = np.nan
+                    self.n_rec = h["time"].shape[0]          # rows in the file; grown as needed
+            self.n_rec = decomp.bcast(self.n_rec)
+            return
         if self.mpio:
             with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
                 create(h)
         elif decomp.rank == 0:
             with h5py.File(self.path, "w") as h:
                 create(h)
+
+    def _datasets(self, h):
+        return ["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]
+
+    def _grow(self, h, rows):
+        """Make room for ``rows`` records (all ranks call it when mpio: a collective)."""
+        for name in self._datasets(h):
+            ds = h[name]
+            if ds.shape[0] < rows:
+                ds.resize(rows, axis=0)
 
     def _sums(self, fluid):
         n = fluid.n_owned
@@ -124,10 +153,13 @@ class ProfileRecorder:
                 off += 3 * self.nz
                 vrows.append((np.where(mm > 0, mv / mm, np.nan), np.where(mm > 0, mz / mm, np.nan)))
         r = self.count
-        if r >= self.n_rec:
-            return
+        grow = r >= self.n_rec
+        if grow:
+            self.n_rec = max(self.planned, r + max(16, r // 4))
         if self.mpio:
             with h5py.File(self.path, "a", driver="mpio", comm=d.comm) as h:
+                if grow:
+                    self._grow(h, self.n_rec)
                 h.attrs["records"] = r + 1
                 if d.rank == 0:
                     h["time"][r] = t
@@ -141,6 +173,8 @@ class ProfileRecorder:
                         h[name][r, a:b] = row[a:b]
         elif d.rank == 0:
             with h5py.File(self.path, "a") as h:
+                if grow:
+                    self._grow(h, self.n_rec)
                 h.attrs["records"] = r + 1
                 h["time"][r] = t
                 for name, row in rows.items():

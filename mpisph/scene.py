@@ -131,6 +131,13 @@ class Output:
 
 
 @dataclass
+class Checkpoint:
+    interval_s: float = 0.0         # simulated seconds between checkpoints (0: none by simulated time)
+    wall_interval_s: float = 3600.0  # wall-clock seconds between checkpoints (0: none by wall time)
+    keep: int = 2                   # checkpoints kept in the run folder (the newest ones)
+
+
+@dataclass
 class Scene:
     name: str = "scene"             # a short name, stored in the output
     description: str = ""           # free text
@@ -146,6 +153,7 @@ class Scene:
     profiles: Profiles = field(default_factory=Profiles)
     density_filter: DensityFilterParams = field(default_factory=DensityFilterParams)
     hydrostatic_reinit: HydrostaticReinitParams = field(default_factory=HydrostaticReinitParams)
+    checkpoint: Checkpoint = field(default_factory=Checkpoint)
     output: Output = field(default_factory=Output)
     path: str = ""                  # file it was read from (not a key)
 
@@ -187,7 +195,7 @@ class Scene:
 SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
             "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow,
             "profiles": Profiles, "density_filter": DensityFilterParams,
-            "hydrostatic_reinit": HydrostaticReinitParams}
+            "hydrostatic_reinit": HydrostaticReinitParams, "checkpoint": Checkpoint}
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -347,6 +355,12 @@ def validate(scene: Scene, path):
             raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
         if d.periodic_x:
             raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+    ck = scene.checkpoint
+    if ck.keep < 1:
+        raise SceneError(path, "checkpoint.keep", f"must be >= 1 (got {ck.keep})")
+    for key in ("interval_s", "wall_interval_s"):
+        if getattr(ck, key) < 0:
+            raise SceneError(path, f"checkpoint.{key}", f"must be >= 0, 0 meaning never (got {getattr(ck, key)})")
     for sec in ("density_filter", "hydrostatic_reinit"):
         if getattr(scene, sec).period_steps < 1:
             raise SceneError(path, f"{sec}.period_steps", f"must be >= 1 (got {getattr(scene, sec).period_steps})")

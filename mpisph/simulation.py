@@ -1,5 +1,6 @@
 """Set up a scene and run it: particles, decomposition, effects, output, progress."""
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -79,6 +80,57 @@ class Simulation:
         self.rebalances = 0
         self._writer = self._prof = None
         self._next_snap = self._next_prof = math.inf
+        self._resume = None          # writer positions from a checkpoint (restore)
+        ck = scene.checkpoint
+        self.checkpoint_every_s = ck.interval_s
+        self.checkpoint_every_wall_s = ck.wall_interval_s
+        self.checkpoint_every_steps = 0
+        self.stop_after_steps = None   # stop (with a checkpoint) after this many steps of this run() call
+        self.stop_requested = False    # set by a signal handler: checkpoint and stop at the next step
+        self.stopped = None            # why run() stopped early: "steps" or "signal"
+        self.last_checkpoint = None
+
+    # ------------------------------------------------------------ checkpoints
+    def output_state(self):
+        """Where the snapshot and profile writers are (for a checkpoint)."""
+        w, p = self._writer, self._prof
+        return dict(snap_count=w.count if w else 0, snap_index=[list(r) for r in w.index] if w else [],
+                    next_snap=self._next_snap if w else None, prof_count=p.count if p else 0,
+                    next_prof=self._next_prof if p else None)
+
+    def restore(self, path):
+        """Continue from a checkpoint file: particles, time, step, effects, writers.
+
+        The slab bounds are recomputed for this run's rank count from the
+        particles' histogram (as at the start of a run)."""
+        from . import checkpoint
+        meta, _, data = checkpoint.read(path)
+        d, st = self.decomp, self.stepper
+        x = data["x"]
+        d.balance(np.bincount(np.clip(np.floor((x - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
+                              minlength=d.ncols).astype(float))
+        mine = d.owns(x)
+        self.fluid.set_owned({k: v[mine] for k, v in data.items()})
+        st.set_bounds()
+        st.t, st.step_count, st.dt = float(meta["t"]), int(meta["step"]), float(meta["dt"])
+        self.rebalances = int(meta["rebalances"])
+        for e in self.effects:
+            summed = meta["effects_summed"].get(e.name, {})
+            if d.rank != 0:
+                summed = {k: ([0.0] * len(v) if isinstance(v, list) else 0) for k, v in summed.items()}
+            e.set_state(meta["effects_same"].get(e.name, {}), summed)
+        self._resume = meta["output"]
+        return meta
+
+    def _checkpoint(self):
+        from . import checkpoint
+        # tests: MPISPH_TEST_CRASH_IN_CHECKPOINT=k fails the k-th checkpoint write mid-file
+        self._n_checkpoints = getattr(self, "_n_checkpoints", 0) + 1
+        crash = os.environ.get("MPISPH_TEST_CRASH_IN_CHECKPOINT", "") == str(self._n_checkpoints)
+        self.last_checkpoint = checkpoint.write(self, self.folder, crash_for_test=crash)
+        if self.decomp.rank == 0 and self.log:
+            self.log.write(f"[mpisph] checkpoint {self.last_checkpoint.name} at t = {self.stepper.t:.6g} s\n")
+            self.log.flush()
 
     def maybe_rebalance(self):
         """Move the slab bounds if the load is out of balance (with hysteresis).
@@ -131,7 +183,18 @@ class Simulation:
         whole = t_end is None          # the CLI's call: the final state is always written
         t_end = sc.time.end_s if t_end is None else t_end
         # the writers live across calls, so run(t1); run(t2) appends to one file
-        if write and self.folder is not None and self._writer is None:
+        if write and self.folder is not None and self._writer is None and self._resume is not None:
+            # a restart: append to the files of the run, from the checkpoint's positions
+            r = self._resume
+            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, resume=r["snap_index"])
+            interval = sc.output.snapshot_interval_s
+            self._next_snap = r["next_snap"] if r["next_snap"] is not None else (
+                st.t + interval if interval > 0 else math.inf)
+            if sc.profiles.interval_s > 0:
+                from .profiles import ProfileRecorder
+                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"])
+                self._next_prof = r["next_prof"] if r["next_prof"] is not None else st.t + sc.profiles.interval_s
+        elif write and self.folder is not None and self._writer is None:
             self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields)
             self._writer.write(st.t, st.step_count, self._with_pressure())
             interval = sc.output.snapshot_interval_s
@@ -147,6 +210,10 @@ class Simulation:
         wall0 = time.perf_counter()
         last_print = wall0
         steps0, psteps_local = st.step_count, 0.0
+        checkpoints = write and self.folder is not None
+        next_ck = (st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf
+        last_ck_wall = wall0
+        self.stopped = None
         self.diag_rows.append(self.diagnostics())
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
@@ -161,12 +228,30 @@ class Simulation:
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together
-            if st.step_count % 10 == 0 and d.bcast(now - last_print >= sc.output.progress_interval_s):
+            tick = st.step_count % 10 == 0
+            if tick and d.bcast(now - last_print >= sc.output.progress_interval_s):
                 self.diag_rows.append(self.diagnostics())
                 self._progress(now - wall0, st.step_count - steps0, float(d.sum([psteps_local])[0]), t_end)
                 last_print = now
+            if checkpoints:
+                # a signal on any rank stops every rank at the same step
+                stop = d.max(1.0 if self.stop_requested else 0.0) > 0
+                by_steps = self.stop_after_steps is not None and st.step_count - steps0 >= self.stop_after_steps
+                due = (stop or by_steps or st.t >= next_ck * (1 - 1e-12)
+                       or (self.checkpoint_every_steps > 0 and st.step_count % self.checkpoint_every_steps == 0)
+                       or (tick and self.checkpoint_every_wall_s > 0
+                           and d.bcast(now - last_ck_wall >= self.checkpoint_every_wall_s)))
+                if due and st.t < sc.time.end_s * (1 - 1e-12):
+                    self._checkpoint()
+                    last_ck_wall = time.perf_counter()
+                    while next_ck <= st.t * (1 + 1e-12):
+                        next_ck += self.checkpoint_every_s
+                if stop or by_steps:
+                    self.stopped = "signal" if stop else "steps"
+                    break
         self.diag_rows.append(self.diagnostics())
-        if writer is not None and writer.index[-1][1] < st.t and (whole or st.t >= sc.time.end_s * (1 - 1e-12)):
+        if (writer is not None and not self.stopped and writer.index[-1][1] < st.t
+                and (whole or st.t >= sc.time.end_s * (1 - 1e-12))):
             writer.write(st.t, st.step_count, self._with_pressure())    # the final state
         self.wall_seconds = time.perf_counter() - wall0
         self.particle_steps = float(d.sum([psteps_local])[0])

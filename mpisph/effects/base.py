@@ -42,11 +42,34 @@ class Effect:
         """Global counters this effect keeps (for output and mass balance)."""
         return {}
 
+    # What a checkpoint keeps (mpisph.checkpoint): names of attributes that
+    # are the same on every rank, and of those that are this rank's part of
+    # a global total (restored as the total on rank 0 and zero elsewhere, so
+    # that a restart may use another rank count).  Numbers or lists of numbers.
+    state_same = ()
+    state_summed = ()
+
+    def state(self):
+        return ({k: _plain(getattr(self, k)) for k in self.state_same},
+                {k: _plain(getattr(self, k)) for k in self.state_summed})
+
+    def set_state(self, same, summed):
+        for k, v in list(same.items()) + list(summed.items()):
+            cur = getattr(self, k)
+            if isinstance(cur, list):
+                cur[:] = v
+            else:
+                setattr(self, k, type(cur)(v))
+
     # Hook names the integrator looks for; an effect overrides those it needs.
     HOOKS = ("rates", "dt_limit", "begin_step", "owned_pass", "constrain", "end_step")
 
     def provides(self, hook):
         return getattr(type(self), hook) is not getattr(Effect, hook)
+
+
+def _plain(v):
+    return [float(a) for a in v] if isinstance(v, (list, tuple)) else v
 
 
 # Butcher weights of the Shu-Osher RK3 stages: u(t + dt) = u + dt (L0 + L1 + 4 L2) / 6

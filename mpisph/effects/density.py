@@ -25,6 +25,7 @@ class DensityFilter(Effect):
     the cell's mean density and every mass are kept."""
     name = "density_filter"
     writes = ("rho",)
+    state_summed = ("changed",)     # its phase is step_count % every: the stepper's step is kept
 
     def __init__(self, scene):
         super().__init__(scene)
@@ -44,6 +45,7 @@ class HydrostaticReinit(Effect):
     lowest free surface eta = (top of the connected water) + dx/2."""
     name = "hydrostatic_reinit"
     writes = ("rho",)
+    state_summed = ("changed",)
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -55,6 +55,7 @@ def wall_friction(n_owned, x, y, vx, vy, wx, wy, x0, y0, inv_cs, col0, nx, ny, w
 
 class Friction(Effect):
     name = "friction"
+    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads_walls = True
     writes = ("ax", "ay")
 
@@ -93,3 +94,7 @@ class Friction(Effect):
         return {"friction_force_x_N_m": float(s[0]), "friction_force_y_N_m": float(s[1]),
                 "friction_impulse_x_N_s_m": float(s[2]), "friction_impulse_y_N_s_m": float(s[3]),
                 "friction_particles": int(s[4])}
+
+    @property
+    def impulse(self):
+        return self.tally.impulse

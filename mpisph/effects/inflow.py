@@ -35,6 +35,8 @@ def impose_velocity(n, x_zone_end, u, x, vx, vy):
 class Inflow(Effect):
     name = "inflow"
     writes = ("x", "y", "vx", "vy", "rho", "mass", "id")
+    # the schedule: layer k is due at t_base + (k - k_base) dx / U; ids follow from k
+    state_same = ("layers", "u", "period", "t_base", "k_base")
 
     def __init__(self, scene):
         super().__init__(scene)
@@ -56,6 +58,9 @@ class Inflow(Effect):
         self.mass = self.rho * dx * dx
         self.first_id = None        # set by the simulation: the number of initial particles
         self.layers = 0             # layers injected so far (same on every rank)
+        # the schedule: layer k is due at t_base + (k - k_base) period (set_discharge re-bases it)
+        self.t_base = 0.0
+        self.k_base = 0
 
     def attach(self, sim):
         self.first_id = sim.n_global
@@ -63,15 +68,31 @@ class Inflow(Effect):
     def discharge_m2s(self):
         return self.n_layer * self.dx * self.u
 
+    def set_discharge(self, q, t):
+        """Change the unit discharge to q from time t on (same layer depth, so U = q / (n_layer dx)).
+
+        The schedule is re-based so that the next layer is due when the last
+        one injected, moving at the new U through the controlled zone, is dx
+        downstream of the inlet: layers stay exactly dx apart across the change.
+        Call it between steps, with t the stepper's time, on every rank.
+        """
+        last_k = self.layers - 1
+        x_last = self.x_in + self.u * (t - (self.t_base + (last_k - self.k_base) * self.period))
+        self.u = q / (self.n_layer * self.dx)
+        self.period = self.dx / self.u
+        self.t_base = t + max(0.0, self.x_in + self.dx - x_last) / self.u
+        self.k_base = self.layers
+
     def begin_step(self, stepper):
         f, d = stepper.fluid, stepper.decomp
         t = stepper.t
-        due = int(math.floor(t / self.period * (1 + 1e-12))) + 1 if t > 0 or self.layers == 0 else 0
+        due = self.k_base + int(math.floor((t - self.t_base) / self.period * (1 + 1e-12))) + 1 \
+            if t > 0 or self.layers == 0 else 0
         mine = bool(d.owns(np.array([self.x_in]))[0])
         while self.layers < due:
             k = self.layers
             if mine:
-                x = self.x_in + self.u * (t - k * self.period)
+                x = self.x_in + self.u * (t - (self.t_base + (k - self.k_base) * self.period))
                 ids = self.first_id + k * self.n_layer + np.arange(self.n_layer, dtype=np.int64)
                 n = self.n_layer
                 f.append_owned([np.full(n, x), self.y.copy(), np.full(n, self.u), np.zeros(n),

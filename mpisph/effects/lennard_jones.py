@@ -5,6 +5,7 @@ from .base import Effect, ForceTally
 
 class LennardJonesWalls(Effect):
     name = "lennard_jones_walls"
+    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads = ()          # only wall particles, which every rank builds itself
     reads_walls = True
     writes = ("ax", "ay", "n_wall")
@@ -45,3 +46,7 @@ class LennardJonesWalls(Effect):
         s = self.decomp.sum([t.last[0], t.last[1], t.impulse[0], t.impulse[1]])
         return {"wall_force_x_N_m": float(s[0]), "wall_force_y_N_m": float(s[1]),
                 "wall_impulse_x_N_s_m": float(s[2]), "wall_impulse_y_N_s_m": float(s[3])}
+
+    @property
+    def impulse(self):
+        return self.tally.impulse

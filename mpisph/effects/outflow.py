@@ -10,6 +10,7 @@ from .base import Effect
 class Outflow(Effect):
     name = "outflow"
     writes = ("x",)
+    state_summed = ("left_local", "left_mass_local")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -1,0 +1,180 @@
+"""Checkpoints: everything a run needs to go on exactly where it stopped.
+
+A checkpoint is ``RUN/checkpoint_SSSSSSSSS.h5`` (S the step), written like
+the snapshots: with the ``mpio`` driver, each rank its own rows, when h5py
+has MPI and there are several ranks; otherwise gathered to rank 0.  It holds
+
+* ``/particles/{x, y, vx, vy, rho, mass, id}``: every fluid particle (rows in
+  rank order; a restart sorts them out by position, whatever the rank count);
+* attributes: ``meta_json`` (time, step, last dt, rank count and slab edges,
+  rebalance count, each effect's state -- the inflow's layer count (its
+  schedule and id counter), the outflow's and the wall tallies' totals --,
+  and the snapshot and profile writers' positions), ``scene_json`` and
+  ``scene_resolved`` (for the compatibility check), and ``complete`` = 1,
+  set last.
+
+Atomic: the file is written as ``.checkpoint_S.h5.tmp`` and renamed once
+complete; the newest ``checkpoint.keep`` (default 2) are kept.  A crash while
+writing leaves only a ``.tmp`` file, which :func:`latest` ignores, so the
+previous checkpoint stays usable.
+
+The density filter's and re-initialisation's phases are ``step % period``:
+the step is kept.  dt is recomputed from the rates at each step's first
+stage, so nothing else of the integrator is needed.  Sums over a
+decomposition do not depend on it (mpisph.kernels.grid), so a restart on
+another rank count continues the same run.
+"""
+import json
+import os
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .output import use_mpio
+from .particles import STATE_FIELDS
+
+FIELDS = STATE_FIELDS + ("id",)
+# scene keys a restart may change: how long to run and what to write
+MAY_CHANGE = ("time.end_s", "output.", "checkpoint.")
+
+
+class CheckpointError(Exception):
+    """No usable checkpoint, or one from another scene."""
+
+
+def _path(folder, step):
+    return Path(folder) / f"checkpoint_{step:09d}.h5"
+
+
+def write(sim, folder, crash_for_test=False):
+    """Write a checkpoint of ``sim`` (collective).  Returns its path."""
+    f, d, st = sim.fluid, sim.decomp, sim.stepper
+    n = f.n_owned
+    same, summed, layout = {}, {}, []
+    for e in sim.effects:
+        a, b = e.state()
+        if a:
+            same[e.name] = a
+        for k, v in b.items():
+            layout.append((e.name, k, isinstance(v, list), len(v) if isinstance(v, list) else 1))
+            summed.setdefault(e.name, {})[k] = v
+    flat = [x for name, k, is_list, _ in layout
+            for x in (summed[name][k] if is_list else [summed[name][k]])]
+    totals = d.sum(flat) if flat else np.zeros(0)
+    pos = 0
+    for name, k, is_list, m in layout:
+        vals = [float(x) for x in totals[pos:pos + m]]
+        summed[name][k] = vals if is_list else vals[0]
+        pos += m
+    meta = dict(t=st.t, step=st.step_count, dt=st.dt, ranks=d.size, edges=[int(c) for c in d.edges],
+                rebalances=sim.rebalances, effects_same=same, effects_summed=summed,
+                output=sim.output_state(), n_global_initial=sim.n_global)
+    final = _path(folder, st.step_count)
+    tmp = final.with_name("." + final.name + ".tmp")
+    off, total = d.offsets(n)
+    attrs = dict(meta_json=json.dumps(meta), scene_json=sim.scene.to_json(),
+                 scene_resolved=json.dumps(sim.scene.resolved(), default=str), particles=total)
+
+    def fill(h, rows):
+        h.attrs.update(attrs)
+        g = h.create_group("particles")
+        for k in FIELDS:
+            g.create_dataset(k, shape=(total,), dtype=np.int64 if k == "id" else np.float64)
+        return g
+
+    if use_mpio(d):
+        with h5py.File(tmp, "w", driver="mpio", comm=d.comm) as h:
+            g = fill(h, None)
+            if n:
+                for k in FIELDS:
+                    g[k][off:off + n] = getattr(f, k)[:n]
+            if crash_for_test:
+                raise RuntimeError("simulated crash during a checkpoint write (MPISPH_TEST_CRASH_IN_CHECKPOINT)")
+            h.attrs["complete"] = 1
+    else:
+        data = {k: np.ascontiguousarray(getattr(f, k)[:n]) for k in FIELDS}
+        if d.size > 1:
+            data = {k: d.gatherv(a) for k, a in data.items()}
+        if d.rank == 0:
+            with h5py.File(tmp, "w") as h:
+                g = fill(h, None)
+                for k in FIELDS:
+                    g[k][:] = data[k]
+                if crash_for_test:
+                    raise RuntimeError("simulated crash during a checkpoint write (MPISPH_TEST_CRASH_IN_CHECKPOINT)")
+                h.attrs["complete"] = 1
+    d.barrier()
+    if d.rank == 0:
+        os.replace(tmp, final)
+        for old in sorted(Path(folder).glob("checkpoint_*.h5"))[:-max(1, sim.scene.checkpoint.keep)]:
+            old.unlink()
+    d.barrier()
+    return final
+
+
+def valid(path):
+    """True if the file is a complete checkpoint whose datasets have all their rows."""
+    try:
+        with h5py.File(path, "r") as h:
+            if int(h.attrs.get("complete", 0)) != 1:
+                return False
+            total = int(h.attrs["particles"])
+            json.loads(h.attrs["meta_json"])
+            return all(h["particles"][k].shape == (total,) for k in FIELDS)
+    except (OSError, KeyError, ValueError):
+        return False
+
+
+def latest(folder):
+    """The newest valid checkpoint in a run folder, or None."""
+    for p in sorted(Path(folder).glob("checkpoint_*.h5"), reverse=True):
+        if valid(p):
+            return p
+    return None
+
+
+def read(path):
+    """(meta, resolved scene, particle arrays) of a checkpoint."""
+    with h5py.File(path, "r") as h:
+        meta = json.loads(h.attrs["meta_json"])
+        resolved = json.loads(h.attrs["scene_resolved"])
+        data = {k: h["particles"][k][:] for k in FIELDS}
+    return meta, resolved, data
+
+
+def incompatible(resolved_ck, scene):
+    """Scene keys that differ between a checkpoint and a scene (those a
+    restart may change excluded): a list of (key, checkpoint's, scene's)."""
+    now = json.loads(json.dumps(scene.resolved(), default=str))
+    out = []
+    for k in sorted(set(resolved_ck) | set(now)):
+        if any(k == m or (m.endswith(".") and k.startswith(m)) for m in MAY_CHANGE):
+            continue
+        if resolved_ck.get(k) != now.get(k):
+            out.append((k, resolved_ck.get(k), now.get(k)))
+    return out
+
+
+def find(folder, scene):
+    """The checkpoint a restart of ``scene`` in ``folder`` continues from.
+
+    Raises CheckpointError (with the folder and the reason) when the folder
+    has no valid checkpoint or when its scene differs from ``scene`` in
+    anything but the end time, output and checkpoint settings."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise CheckpointError(f"restart folder {folder} does not exist")
+    path = latest(folder)
+    if path is None:
+        broken = sorted(p.name for p in folder.glob("*checkpoint_*.h5*"))
+        raise CheckpointError(f"restart folder {folder} has no valid checkpoint"
+                              + (f" (unusable: {', '.join(broken)})" if broken else ""))
+    with h5py.File(path, "r") as h:
+        resolved = json.loads(h.attrs["scene_resolved"])
+    diff = incompatible(resolved, scene)
+    if diff:
+        lines = "; ".join(f"{k}: checkpoint {a!r}, scene {b!r}" for k, a, b in diff[:8])
+        raise CheckpointError(f"{path} is from an incompatible scene ({len(diff)} key(s) differ: {lines}); "
+                              f"only time.end_s, [output] and [checkpoint] may change on restart")
+    return path

@@ -1,0 +1,166 @@
+"""Checkpoint and restart (mpisph.checkpoint): a run stopped and restarted
+equals the run that went through, with inflow, outflow, the density filter
+and the re-initialisation active, on 2 ranks and restarted on 1; a signal
+leaves a valid checkpoint; a crash while writing one leaves the previous one
+usable; a restart from another scene is refused."""
+import json
+import shutil
+import signal
+import subprocess
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from mpisph import checkpoint
+from conftest import PY, ROOT, cli, mpirun
+
+SCENE = ROOT / "tests" / "restart" / "channel_restart.toml"
+STOP = 300          # of 1082 steps
+
+
+def last_snapshot(folder):
+    with h5py.File(folder / "snapshots.h5", "r") as h:
+        names = sorted(k for k in h if k.startswith("snap_"))
+        g = h[names[-1]]
+        o = np.argsort(g["id"][:])
+        return names, float(g.attrs["time_s"]), {k: g[k][:][o] for k in ("x", "y", "vx", "vy", "rho", "id")}
+
+
+def assert_same_run(a, b):
+    """Same snapshots (particles by id) and profiles to a relative 1e-10."""
+    na, ta, pa = last_snapshot(a)
+    nb, tb, pb = last_snapshot(b)
+    assert na == nb and ta == tb
+    assert np.array_equal(pa["id"], pb["id"])
+    for k in ("x", "y", "vx", "vy", "rho"):
+        assert np.allclose(pa[k], pb[k], rtol=1e-10, atol=1e-10 * np.abs(pa[k]).max()), k
+    with h5py.File(a / "profiles.h5", "r") as ha, h5py.File(b / "profiles.h5", "r") as hb:
+        assert ha.attrs["records"] == hb.attrs["records"] > 10
+        for k in ("time", "depth", "velocity", "discharge", "vertical/0/u"):
+            x, y = ha[k][:], hb[k][:]
+            assert x.shape == y.shape
+            assert np.allclose(x, y, rtol=1e-10, atol=1e-12, equal_nan=True), k
+    fa = json.loads((a / "run.json").read_text())["final"]
+    fb = json.loads((b / "run.json").read_text())["final"]
+    for k in ("injected", "left", "n", "mass"):
+        assert fa[k] == pytest.approx(fb[k], rel=1e-12), k
+    assert fa["left"] > 0 and fa["injected"] > 0          # both ends were active
+
+
+def run2(*args, env=None):
+    r = mpirun(2, ["-m", "mpisph", "run", SCENE, *args], env=env)
+    return r
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("restart")
+    whole = base / "whole"
+    r = run2("--out", whole)
+    assert r.returncode == 0, r.stderr
+    part = base / "part"
+    r = run2("--out", part, "--stop-after-steps", STOP)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((part / "run.json").read_text())["status"] == "stopped"
+    one = base / "one"
+    shutil.copytree(part, one)
+    return base, whole, part, one
+
+
+def test_restart_on_two_ranks_equals_the_run_that_went_through(runs):
+    _, whole, part, _ = runs
+    assert checkpoint.latest(part).name == f"checkpoint_{STOP:09d}.h5"
+    r = run2("--restart", part)
+    assert r.returncode == 0, r.stderr
+    assert "restarted from" in r.stdout
+    assert json.loads((part / "run.json").read_text())["status"] == "complete"
+    assert_same_run(whole, part)
+
+
+def test_two_rank_checkpoint_restarted_on_one_rank(runs):
+    _, whole, _, one = runs
+    r = cli(["run", SCENE, "--restart", one])
+    assert r.returncode == 0, r.stderr
+    assert_same_run(whole, one)
+
+
+def test_crash_during_a_checkpoint_write_leaves_the_previous_one(runs):
+    base, whole, _, _ = runs
+    folder = base / "crash"
+    r = run2("--out", folder, "--checkpoint-steps", 100, env={"MPISPH_TEST_CRASH_IN_CHECKPOINT": "2"})
+    assert r.returncode != 0
+    assert "simulated crash" in r.stderr
+    assert json.loads((folder / "run.json").read_text())["status"] == "failed"
+    assert list(folder.glob(".checkpoint_*.tmp"))             # the broken one is there, unused
+    assert checkpoint.latest(folder).name == "checkpoint_000000100.h5"
+    r = run2("--restart", folder)
+    assert r.returncode == 0, r.stderr
+    assert_same_run(whole, folder)
+
+
+def test_sigterm_leaves_a_valid_checkpoint(tmp_path):
+    scene = tmp_path / "long.toml"
+    scene.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 60.0"))
+    out = tmp_path / "run"
+    p = subprocess.Popen([PY, "-m", "mpisph", "run", scene, "--out", out], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, cwd=ROOT, env={**__import__("os").environ,
+                                                                          "NUMBA_NUM_THREADS": "1"})
+    t0 = time.time()
+    while not (out / "profiles.h5").exists() and time.time() - t0 < 60:
+        time.sleep(0.2)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGTERM)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 143, stderr
+    marker = json.loads((out / "run.json").read_text())
+    assert marker["status"] == "interrupted"
+    ck = checkpoint.latest(out)
+    assert ck is not None and checkpoint.valid(ck)
+    meta, _, data = checkpoint.read(ck)
+    assert 0 < meta["t"] < 60 and meta["step"] > 0 and len(data["id"]) == len(np.unique(data["id"]))
+    assert f"--restart {out}" in stdout
+
+
+def test_restart_from_an_incompatible_scene_is_refused(runs, tmp_path):
+    _, whole, _, _ = runs
+    other = tmp_path / "other.toml"
+    other.write_text(SCENE.read_text().replace("c_rough = 0.004", "c_rough = 0.005"))
+    folder = tmp_path / "copy"
+    shutil.copytree(runs[2], folder)
+    before = {p.name: p.stat().st_mtime_ns for p in folder.iterdir()}
+    r = cli(["run", other, "--restart", folder])
+    assert r.returncode == 2
+    assert "incompatible scene" in r.stderr and "walls.c_rough" in r.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in folder.iterdir()} == before      # nothing touched
+    # the end time may change: a longer run is a restart, not a new scene
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 0.7"))
+    assert checkpoint.find(folder, __import__("mpisph.scene", fromlist=["load"]).load(longer))
+
+
+def test_restart_folder_without_checkpoint(tmp_path):
+    r = cli(["run", SCENE, "--restart", tmp_path])
+    assert r.returncode == 2 and "has no valid checkpoint" in r.stderr
+    r = cli(["run", SCENE, "--restart", tmp_path / "missing"])
+    assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def test_restart_may_run_longer_and_the_profiles_grow(runs, tmp_path):
+    """A restart with a later time.end_s continues the same files past the
+    planned number of profile records."""
+    folder = tmp_path / "longer"
+    shutil.copytree(runs[2], folder)
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 1.2"))
+    r = cli(["run", longer, "--restart", folder])
+    assert r.returncode == 0, r.stderr
+    with h5py.File(folder / "profiles.h5", "r") as h:
+        n = int(h.attrs["records"])
+        assert n == 25                                   # 0, 0.05, ..., 1.2
+        t = h["time"][:n]
+        assert np.allclose(np.diff(t), 0.05, atol=1e-3) and t[-1] == pytest.approx(1.2, abs=1e-3)
+        assert np.all(np.isfinite(h["depth"][:n, 2]))
+    names, t_last, _ = last_snapshot(folder)
+    assert t_last == pytest.approx(1.2) and len(names) == 13
