@@ -7,6 +7,10 @@ is a contiguous range of columns ``[edges[r], edges[r+1])``.
 import numpy as np
 
 
+class DecompositionError(ValueError):
+    """The domain cannot be split as asked (too short for the halo on that many ranks)."""
+
+
 def balanced_edges(weights, nranks, min_cols=1):
     """Column edges that split the load ``weights`` (one per column) evenly.
 
@@ -25,8 +29,9 @@ def balanced_edges(weights, nranks, min_cols=1):
     weights = np.asarray(weights, float)
     ncol = len(weights)
     if nranks * min_cols > ncol:
-        raise ValueError(f"{ncol} cell columns cannot give {nranks} slabs of at least {min_cols} columns "
-                         f"each: the channel is too short for the halo on {nranks} ranks")
+        raise DecompositionError(f"{ncol} cell columns cannot give {nranks} slabs of at least {min_cols} columns "
+                                 f"each: the channel is too short for the halo on {nranks} ranks; "
+                                 f"use at most {max(1, ncol // min_cols)} ranks")
     total = weights.sum()
     if total <= 0:
         cum = np.arange(1, ncol + 1, dtype=float)

@@ -113,6 +113,30 @@ def write(sim, folder, crash_for_test=False):
     return final
 
 
+def write_arrays(path, d, arrays, attrs):
+    """Per-rank rows of ``arrays`` (name -> array) as one HDF5 file of
+    ``/particles/<name>`` datasets (collective; mpio or gathered to rank 0)."""
+    n = len(arrays["x"])
+    off, total = d.offsets(n)
+    if use_mpio(d):
+        with h5py.File(path, "w", driver="mpio", comm=d.comm) as h:
+            h.attrs.update(attrs)
+            g = h.create_group("particles")
+            dsets = {k: g.create_dataset(k, shape=(total,), dtype=a.dtype) for k, a in arrays.items()}
+            if n:
+                for k, a in arrays.items():
+                    dsets[k][off:off + n] = a
+    else:
+        data = {k: d.gatherv(a) for k, a in arrays.items()} if d.size > 1 else arrays
+        if d.rank == 0:
+            with h5py.File(path, "w") as h:
+                h.attrs.update(attrs)
+                g = h.create_group("particles")
+                for k, a in data.items():
+                    g.create_dataset(k, data=a)
+    d.barrier()
+
+
 def valid(path):
     """True if the file is a complete checkpoint whose datasets have all their rows."""
     try:

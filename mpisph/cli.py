@@ -10,6 +10,7 @@ checkpoint), 2 bad input (scene, options, output folder, restart folder),
 checkpoint (go on with ``--restart``).
 """
 import argparse
+import os
 import sys
 import time
 
@@ -70,7 +71,9 @@ def _parser():
 
 
 def _fail(msg, code=2):
-    sys.stderr.write(f"mpisph: error: {msg}\n")
+    # under mpiexec every rank reaches the same verdict; rank 0 says it
+    if os.environ.get("PMI_RANK", os.environ.get("OMPI_COMM_WORLD_RANK", "0")) == "0":
+        sys.stderr.write(f"mpisph: error: {msg}\n")
     return code
 
 
@@ -204,8 +207,12 @@ def run(scene, args):
         return _fail(err) if comm.rank == 0 else 2
 
     def go():
+        from decomposition.slabs import DecompositionError
         factory = lambda *a: SlabDecomposition(comm, *a)
-        sim = Simulation(scene, factory, folder)
+        try:
+            sim = Simulation(scene, factory, folder)
+        except DecompositionError as exc:       # the same verdict on every rank
+            return _fail(f"{scene.path}: domain {scene.domain.x_min_m} to {scene.domain.x_max_m} m: {exc}")
         if args.checkpoint_every is not None:
             sim.checkpoint_every_s = args.checkpoint_every
         if args.checkpoint_wall is not None:
@@ -229,8 +236,16 @@ def run(scene, args):
             print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
                   f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
                   flush=True)
+        from .guard import BlowUp
         try:
             last = sim.run()
+        except BlowUp as exc:
+            # every rank is here (the guard's verdict is collective): no abort needed
+            if comm.rank == 0:
+                output.write_marker(folder, "failed", scene=scene.path, error=str(exc))
+                sys.stderr.write(f"mpisph: error: {exc}\n")
+                sys.stderr.flush()
+            return 1
         except BaseException:
             if comm.rank == 0:
                 output.write_marker(folder, "failed", scene=scene.path)

@@ -120,6 +120,7 @@ class Time:
     force_coef: float = 0.25        # force condition: dt <= force_coef sqrt(h / |a|max)
     viscous_coef: float = 0.4       # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
     dt_max_s: float = 1.0e-2        # upper bound on dt
+    dt_min_s: float = 1.0e-7        # floor: a scene whose dt would be smaller is refused, a run whose dt falls below it stops
 
 
 @dataclass
@@ -135,6 +136,13 @@ class Checkpoint:
     interval_s: float = 0.0         # simulated seconds between checkpoints (0: none by simulated time)
     wall_interval_s: float = 3600.0  # wall-clock seconds between checkpoints (0: none by wall time)
     keep: int = 2                   # checkpoints kept in the run folder (the newest ones)
+
+
+@dataclass
+class Guard:
+    every_steps: int = 10           # blow-up guard: check particles every this many steps (0: only dt's check)
+    density_tolerance: float = 0.2  # blow-up guard: stop when |rho / rho0 - 1| exceeds this
+    wall_tolerance_dx: float = 0.5  # blow-up guard: stop when a particle is this many dx beyond a wall
 
 
 @dataclass
@@ -154,6 +162,7 @@ class Scene:
     density_filter: DensityFilterParams = field(default_factory=DensityFilterParams)
     hydrostatic_reinit: HydrostaticReinitParams = field(default_factory=HydrostaticReinitParams)
     checkpoint: Checkpoint = field(default_factory=Checkpoint)
+    guard: Guard = field(default_factory=Guard)
     output: Output = field(default_factory=Output)
     path: str = ""                  # file it was read from (not a key)
 
@@ -195,7 +204,8 @@ class Scene:
 SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
             "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow,
             "profiles": Profiles, "density_filter": DensityFilterParams,
-            "hydrostatic_reinit": HydrostaticReinitParams, "checkpoint": Checkpoint}
+            "hydrostatic_reinit": HydrostaticReinitParams, "checkpoint": Checkpoint,
+            "guard": Guard}
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -304,8 +314,9 @@ def validate(scene: Scene, path):
         raise SceneError(path, "particles.kernel", f"unknown kernel {p.kernel!r}; allowed: {', '.join(KERNEL_NAMES)}")
     if not p.rho0_kg_m3 > 0:
         raise SceneError(path, "particles.rho0_kg_m3", f"must be > 0 (got {p.rho0_kg_m3})")
-    if not (w.dxc_m > 0 and w.dxc_m < p.dx_m):
-        raise SceneError(path, "walls.dxc_m", f"must satisfy 0 < dxc_m < particles.dx_m = {p.dx_m} (got {w.dxc_m})")
+    if not (w.dxc_m >= 0.05 * p.dx_m and w.dxc_m < p.dx_m):
+        raise SceneError(path, "walls.dxc_m", f"must satisfy 0.05 dx <= dxc_m < dx with particles.dx_m = {p.dx_m} "
+                                              f"(the paper's 0.04 m for 0.1 m; got {w.dxc_m})")
     for key in ("r0_over_dx", "d0_m2_s2"):
         if not getattr(w, key) > 0:
             raise SceneError(path, f"walls.{key}", f"must be > 0 (got {getattr(w, key)})")
@@ -318,6 +329,10 @@ def validate(scene: Scene, path):
         if seg[0] == seg[2] and seg[1] == seg[3]:
             raise SceneError(path, f"walls.segments[{i}]", "has zero length")
         w.segments[i] = seg
+    n_wall = sum(math.hypot(s[2] - s[0], s[3] - s[1]) for s in w.segments) / w.dxc_m
+    if n_wall > 1e8:
+        raise SceneError(path, "walls.segments", f"{n_wall:.3g} wall particles at dxc = {w.dxc_m} m (more than 1e8): "
+                                                 f"the walls are too long for this dxc")
     if not d.x_max_m > d.x_min_m:
         raise SceneError(path, "domain.x_max_m", f"must be > domain.x_min_m (got {d.x_max_m} <= {d.x_min_m})")
     if not d.y_max_m > d.y_min_m:
@@ -335,6 +350,12 @@ def validate(scene: Scene, path):
         raise SceneError(path, "physics.max_speed_m_s", f"must be > 0 (got {ph.max_speed_m_s})")
     if not ph.sound_speed_factor >= 1:
         raise SceneError(path, "physics.sound_speed_factor", f"must be >= 1 (10 or more recommended; got {ph.sound_speed_factor})")
+    n_est = sum(max(0.0, b.x_max_m - b.x_min_m) * max(0.0, b.y_max_m - b.y_min_m) for b in scene.fluid) / p.dx_m ** 2
+    if n_est > 1e9:
+        raise SceneError(path, "particles.dx_m", f"dx = {p.dx_m} m gives about {n_est:.3g} fluid particles "
+                                                 f"(more than 1e9): coarsen particles.dx_m")
+    if not scene.fluid and "inflow" not in scene.effects:
+        raise SceneError(path, "fluid", "no [[fluid]] block and no inflow: there is no water to simulate")
     for i, b in enumerate(scene.fluid):
         if not (b.x_max_m > b.x_min_m and b.y_max_m > b.y_min_m):
             raise SceneError(path, f"fluid[{i}]", "needs x_max_m > x_min_m and y_max_m > y_min_m")
@@ -355,6 +376,25 @@ def validate(scene: Scene, path):
             raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
         if d.periodic_x:
             raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+        # what the inlet can deliver: layers of round(depth/dx) particles at U = q / (layers dx)
+        layers = max(1, int(round(c.depth_m / p.dx_m)))
+        u = c.discharge_m2s / (layers * p.dx_m)
+        if u > scene.physics.max_speed_m_s:
+            raise SceneError(path, "inflow.discharge_m2s",
+                             f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
+                             f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
+                             f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
+                             f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
+                             f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
+        if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
+            raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
+    gd = scene.guard
+    if gd.every_steps < 0:
+        raise SceneError(path, "guard.every_steps", f"must be >= 0 (got {gd.every_steps})")
+    if not 0 < gd.density_tolerance < 1:
+        raise SceneError(path, "guard.density_tolerance", f"must be in (0, 1) (got {gd.density_tolerance})")
+    if gd.wall_tolerance_dx < 0:
+        raise SceneError(path, "guard.wall_tolerance_dx", f"must be >= 0 (got {gd.wall_tolerance_dx})")
     ck = scene.checkpoint
     if ck.keep < 1:
         raise SceneError(path, "checkpoint.keep", f"must be >= 1 (got {ck.keep})")
@@ -386,6 +426,16 @@ def validate(scene: Scene, path):
             raise SceneError(path, f"time.{key}", f"must lie in (0, 1] (got {v})")
     if not t.dt_max_s > 0:
         raise SceneError(path, "time.dt_max_s", f"must be > 0 (got {t.dt_max_s})")
+    if not 0 < t.dt_min_s < t.dt_max_s:
+        raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")
+    # the Courant step at the scene's sound speed and expected speed
+    dt0 = t.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s)
+    if dt0 < t.dt_min_s:
+        raise SceneError(path, "time.dt_min_s",
+                         f"the time step would be {dt0:.3g} s (cfl h / (c_s + max speed) with h = {scene.h:.3g} m, "
+                         f"c_s = {scene.c_s:.3g} m/s), below the floor {t.dt_min_s:.3g} s: the run would take "
+                         f"{t.end_s / dt0:.3g} steps; coarsen particles.dx_m, lower physics.max_speed_m_s or "
+                         f"sound_speed_factor, or lower time.dt_min_s if this is meant")
     o = scene.output
     allowed_fields = ("x", "y", "vx", "vy", "rho", "p", "mass", "id")
     for fname in o.fields:

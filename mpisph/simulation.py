@@ -69,6 +69,9 @@ class Simulation:
         self.fluid.set_owned({k: v[mine] for k, v in init.items()})
         self.timers = {}
         self.stepper = Stepper(scene, self.effects, d, self.fluid, self.walls_global, self.timers)
+        from .guard import Guard
+        self.guard = Guard(self)
+        self.stepper.on_blowup = self.guard.stop
         for e in self.effects:
             e.attach(self)
         self.folder = Path(folder) if folder else None
@@ -215,8 +218,10 @@ class Simulation:
         last_ck_wall = wall0
         self.stopped = None
         self.diag_rows.append(self.diagnostics())
+        self.guard.check(force=True)          # the starting state is the first good one
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
+            self.guard.check()
             self.maybe_rebalance()
             psteps_local += self.fluid.n_owned
             if writer is not None and st.t >= self._next_snap * (1 - 1e-12):

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from . import guard
 from .kernels import grid as kgrid
 from .kernels import integrate
 from .particles import STATE_FIELDS
@@ -70,6 +71,8 @@ class Stepper:
         self.t = 0.0
         self.step_count = 0
         self.dt = 0.0
+        self.on_blowup = None         # guard.Guard.stop, set by the simulation
+        self.dt_min = scene.time.dt_min_s
         self.set_bounds()
 
     def set_bounds(self):
@@ -136,9 +139,11 @@ class Stepper:
         f = self.fluid
         vmax, amax = integrate.max_speed_accel(f.n_owned, f.vx, f.vy, f.ax, f.ay)
         if not (math.isfinite(vmax) and math.isfinite(amax)):
-            bad = np.flatnonzero(~np.isfinite(f.vx[:f.n_owned] + f.vy[:f.n_owned]
-                                              + f.ax[:f.n_owned] + f.ay[:f.n_owned]))
-            k = bad[0]
+            # the dt reduction carries the verdict (-1): every rank learns it at once
+            k = int(np.flatnonzero(~np.isfinite(f.vx[:f.n_owned] + f.vy[:f.n_owned]
+                                                + f.ax[:f.n_owned] + f.ay[:f.n_owned]))[0])
+            if self.decomp.min(-1.0) < 0 and self.on_blowup is not None:
+                self.on_blowup((guard.ACCEL, k))
             raise FloatingPointError(
                 f"non-finite velocity or acceleration at step {self.step_count}, t = {self.t:.6g} s: "
                 f"particle id {f.id[k]} at ({f.x[k]:.6g}, {f.y[k]:.6g}) m")
@@ -155,10 +160,31 @@ class Stepper:
         if vmax > 0 and skin > 0:
             dt = min(dt, skin / vmax)
         dt = self.decomp.min(dt)
+        if dt < 0 and self.on_blowup is not None:
+            self.on_blowup(None)              # another rank failed
         if skin <= 0:
             raise RuntimeError(f"halo width {self.decomp.width:.3g} m is not larger than the interaction "
                                f"radius {self.radius:.3g} m")
         return dt
+
+    def _dt_floor(self, dt):
+        """The time step fell below time.dt_min_s: stop every rank (dt is global),
+        naming the particle behind the binding condition (speed or acceleration)."""
+        f, n = self.fluid, self.fluid.n_owned
+        v = np.hypot(f.vx[:n], f.vy[:n]) if n else np.zeros(1)
+        a = np.hypot(f.ax[:n], f.ay[:n]) if n else np.zeros(1)
+        vmax, amax = self.decomp.max(v.max()), self.decomp.max(a.max())
+        dt_speed = self.cfl * self.h / (self.c_s + vmax)
+        dt_force = self.force_coef * math.sqrt(self.h / amax) if amax > 0 else math.inf
+        by_speed = dt_speed <= dt_force
+        local, top = (v, vmax) if by_speed else (a, amax)
+        mine = n > 0 and local.max() == top
+        what = f"speed {vmax:.3g} m/s (Courant)" if by_speed else f"acceleration {amax:.3g} m/s^2 (force condition)"
+        msg = (f"time step {dt:.3g} s fell below time.dt_min_s = {self.dt_min:.3g} s at step {self.step_count}, "
+               f"t = {self.t:.6g} s, bound by the largest {what}")
+        if self.on_blowup is not None:
+            self.on_blowup((guard.DT, int(np.argmax(local))) if mine else None, reason=msg)
+        raise guard.BlowUp(msg)
 
     def step(self, t_end=math.inf, prepared=False):
         """One full RK3 step; returns dt.  ``prepared``: prepare() was called already."""
@@ -181,6 +207,8 @@ class Stepper:
             if s == 0:
                 t0 = time.perf_counter()
                 dt = self.choose_dt()
+                if dt < self.dt_min:
+                    self._dt_floor(dt)
                 if self.t + dt > t_end:
                     dt = max(t_end - self.t, 1e-300)
                 self._tick("dt", t0)

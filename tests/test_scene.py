@@ -50,7 +50,7 @@ BAD = [
     ("unknown_effect", dict(effects=["pressure", "warp_drive"]), "effects", "unknown effect 'warp_drive'"),
     ("dx_zero", {"particles.dx_m": 0.0}, "particles.dx_m", "must be > 0"),
     ("dx_negative", {"particles.dx_m": -0.1}, "particles.dx_m", "must be > 0"),
-    ("dxc_ge_dx", {"walls.dxc_m": 0.05}, "walls.dxc_m", "dxc_m < particles.dx_m"),
+    ("dxc_ge_dx", {"walls.dxc_m": 0.05}, "walls.dxc_m", "0.05 dx <= dxc_m < dx"),
     ("h_over_dx_low", {"particles.h_over_dx": 0.3}, "particles.h_over_dx", "must lie in [0.8, 2.5]"),
     ("h_over_dx_high", {"particles.h_over_dx": 4.0}, "particles.h_over_dx", "must lie in [0.8, 2.5]"),
     ("kernel", {"particles.kernel": "cubic"}, "particles.kernel", "allowed: gaussian, wendland_c2"),
