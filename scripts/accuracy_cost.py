@@ -1,0 +1,266 @@
+"""What accuracy costs in time: ladders of settings, error against a reference
+and cost for each run, the Pareto front and the observed order of convergence.
+
+    .venv/bin/python scripts/accuracy_cost.py [--ladders dam_break still_water options]
+                                              [--out docs/accuracy_cost] [--quick]
+
+Ladders (each run is a fresh one-rank, one-thread process, so that its peak
+memory is its own):
+
+* ``dam_break``: cases/dam_break.toml at dx = a/10 ... a/40; error = RMS
+  relative surge-front error against Martin & Moyce (1952) over their points
+  with T <= 3.35 (``err_late``: T >= 2 only);
+* ``still_water``: cases/still_water.toml at dx = H/10, H/20, H/30, run 3 s;
+  error = mid-depth pressure against rho0 g (eta - z) (relative), and the
+  largest spurious speed over sqrt(g H);
+* ``options``: at one resolution, what trades accuracy for time: the kernel
+  (Gaussian 3h, the paper's, against Wendland C2 2h), h/dx, and on still
+  water the density filter and the hydrostatic re-initialisation with their
+  periods;
+
+Not here yet: the periodic uniform-flow reach against a row of Table 1 at
+several D_a (each run must reach uniform flow: tens of minutes to hours on
+this machine); docs/accuracy_cost.md says what is measured instead.
+
+Cost = wall seconds of the run loop (start-up and the numba cache load
+excluded), particle-steps, peak resident memory of the process (MB, the
+Python and numba baseline of about 150 MB included) and ranks x threads
+(1 x 1).  Output: OUT.csv, OUT.png (error against wall time, log-log, the
+Pareto front of each ladder marked) and a Markdown table on stdout.
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+G = 9.81
+A = 0.25          # dam-break column width (cases/dam_break.toml)
+
+
+# --- the runs -----------------------------------------------------------------
+
+def dam_break_scene(spec):
+    from mpisph.scene import load
+    sc = load(ROOT / "cases" / "dam_break.toml")
+    dx = A / spec["res"]
+    sc.particles.dx_m = dx
+    sc.particles.kernel = spec.get("kernel", "gaussian")
+    sc.particles.h_over_dx = spec.get("h_over_dx", 1.2)
+    sc.walls.dxc_m = 0.4 * dx
+    b = sc.fluid[0]
+    b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, A + dx / 2, dx / 2, 2 * A + dx / 2
+    return sc
+
+
+def still_water_scene(spec):
+    from mpisph.scene import load
+    sc = load(ROOT / "cases" / "still_water.toml")
+    dx = 1.0 / spec["res"]
+    sc.particles.dx_m = dx
+    sc.particles.kernel = spec.get("kernel", "gaussian")
+    sc.particles.h_over_dx = spec.get("h_over_dx", 1.2)
+    sc.walls.dxc_m = 0.4 * dx
+    b = sc.fluid[0]
+    b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, 2.0 - dx / 2, dx / 2, 1.0 + dx / 2
+    sc.time.end_s = spec.get("end_s", 3.0)
+    for name, period in (("density_filter", spec.get("filter")), ("hydrostatic_reinit", spec.get("reinit"))):
+        if period:
+            sc.effects = list(sc.effects) + [name]
+            getattr(sc, name).period_steps = int(period)
+    return sc
+
+
+def measure_dam_break(sim, sc):
+    from mpisph import reference
+    f = sim.fluid
+    t, xf = [0.0], [float(f.x[:f.n_owned].max())]
+    while sim.stepper.t < sc.time.end_s * (1 - 1e-12):
+        sim.run(t_end=min(sc.time.end_s, sim.stepper.t + 0.004), write=False)
+        t.append(sim.stepper.t)
+        xf.append(float(f.x[:f.n_owned].max()))
+    T, _, _, err = reference.surge_front(np.array(t), np.array(xf), A)
+    late = T >= 2.0
+    return dict(error=float(np.sqrt(np.mean(err ** 2))), err_late=float(np.sqrt(np.mean(err[late] ** 2))),
+                err_max=float(np.abs(err).max()))
+
+
+def measure_still_water(sim, sc):
+    sim.run(write=False)
+    f = sim.fluid
+    n = f.n_owned
+    x, y, rho = f.x[:n], f.y[:n], f.rho[:n]
+    rho0, gamma = sc.particles.rho0_kg_m3, sc.physics.gamma
+    p = rho0 * sc.c_s ** 2 / gamma * ((rho / rho0) ** gamma - 1)        # E3
+    dx = sc.particles.dx_m
+    cols = np.floor(x / (2 * dx)).astype(int)
+    eta = float(np.median([y[cols == c].max() for c in np.unique(cols)]) + dx / 2)
+    mid = (np.abs(y - 0.5 * eta) < dx) & (x > 0.5) & (x < 1.5)
+    p_ref = rho0 * G * (eta - y[mid])
+    vmax = float(np.hypot(f.vx[:n], f.vy[:n]).max())
+    return dict(error=float(abs(p[mid].mean() - p_ref.mean()) / p_ref.mean()),
+                v_spurious=vmax / math.sqrt(G * 1.0), depth_m=eta)
+
+
+SCENES = {"dam_break": (dam_break_scene, measure_dam_break), "still_water": (still_water_scene, measure_still_water)}
+
+
+def run_one(spec):
+    """One run in this process; returns the spec with error and cost added."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.simulation import Simulation
+    build, measure = SCENES[spec["case"]]
+    sc = build(spec)
+    comm = world()
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    steps = [0]
+    sim.stepper.end_hooks.append(lambda st: steps.__setitem__(0, steps[0] + 1))
+    n = sim.n_global
+    t0 = time.perf_counter()
+    out = measure(sim, sc)
+    wall = time.perf_counter() - t0
+    import numba
+    return dict(spec, **out, particles=n, steps=steps[0], particle_steps=n * steps[0], wall_s=wall,
+                peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, ranks=1,
+                threads=numba.get_num_threads())
+
+
+def ladders(names, quick):
+    runs = []
+    if "dam_break" in names:
+        for res in ((10, 15, 20, 25) if quick else (10, 15, 20, 30, 40)):
+            runs.append(dict(ladder="dam_break dx", case="dam_break", res=res, label=f"dx = a/{res}"))
+    if "still_water" in names:
+        for res in ((10, 20) if quick else (10, 20, 30)):
+            runs.append(dict(ladder="still_water dx", case="still_water", res=res, label=f"dx = H/{res}"))
+    if "options" in names:
+        r = 20
+        for kernel, hdx in (("gaussian", 1.0), ("gaussian", 1.2), ("gaussian", 1.5),
+                            ("wendland_c2", 1.2), ("wendland_c2", 1.5), ("wendland_c2", 2.0)):
+            runs.append(dict(ladder="dam_break options", case="dam_break", res=r, kernel=kernel, h_over_dx=hdx,
+                             label=f"a/{r} {kernel} h = {hdx} dx"))
+        for filt, reinit in ((None, None), (20, None), (5, None), (None, 200), (None, 50), (20, 200)):
+            lab = " + ".join([f"filter/{filt}" for _ in [0] if filt] + [f"reinit/{reinit}" for _ in [0] if reinit]) \
+                or "neither"
+            runs.append(dict(ladder="still_water options", case="still_water", res=r, filter=filt, reinit=reinit,
+                             label=f"H/{r} {lab}"))
+    return runs
+
+
+# --- analysis -------------------------------------------------------------------
+
+def pareto(rows):
+    """Rows not dominated in (wall_s, error): no other row is both cheaper and more accurate."""
+    keep = []
+    for r in rows:
+        if not any(o is not r and o["wall_s"] <= r["wall_s"] and o["error"] <= r["error"]
+                   and (o["wall_s"] < r["wall_s"] or o["error"] < r["error"]) for o in rows):
+            keep.append(r)
+    return keep
+
+
+def order_of_convergence(rows):
+    """Slope of log(error) against log(dx) over a dx ladder (None if < 3 runs)."""
+    if len(rows) < 3:
+        return None
+    dx = np.array([1.0 / r["res"] for r in rows])
+    err = np.array([r["error"] for r in rows])
+    return float(np.polyfit(np.log(dx), np.log(err), 1)[0])
+
+
+def plot(rows, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for name in dict.fromkeys(r["ladder"] for r in rows):
+        rs = [r for r in rows if r["ladder"] == name]
+        line, = ax.loglog([r["wall_s"] for r in rs], [r["error"] for r in rs], "o", label=name, alpha=0.7)
+        front = sorted(pareto(rs), key=lambda r: r["wall_s"])
+        ax.loglog([r["wall_s"] for r in front], [r["error"] for r in front], "-", color=line.get_color())
+        for r in rs:
+            ax.annotate(r["label"].split(" ", 1)[-1] if "options" in name else r["label"],
+                        (r["wall_s"], r["error"]), fontsize=6, xytext=(3, 3), textcoords="offset points")
+    ax.set_xlabel("wall time of the run (s, 1 rank x 1 thread)")
+    ax.set_ylabel("error (relative)")
+    ax.set_title("accuracy against cost (lines: Pareto front of each ladder)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+
+
+def markdown(rows):
+    lines = ["| ladder | run | particles | steps | wall s | particle-steps | peak MB | error | other | Pareto |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for name in dict.fromkeys(r["ladder"] for r in rows):
+        rs = [r for r in rows if r["ladder"] == name]
+        front = pareto(rs)
+        for r in rs:
+            other = (f"late {r['err_late']:.3f}, max {r['err_max']:.3f}" if r["case"] == "dam_break"
+                     else f"v/sqrt(gH) {r['v_spurious']:.4f}")
+            lines.append(f"| {name} | {r['label']} | {r['particles']} | {r['steps']} | {r['wall_s']:.1f} | "
+                         f"{r['particle_steps']:.3g} | {r['peak_mb']:.0f} | {r['error']:.4f} | {other} | "
+                         f"{'yes' if r in front else ''} |")
+        p = order_of_convergence(rs) if name.endswith(" dx") else None
+        if p is not None:
+            lines.append(f"| {name} | observed order (slope of log error vs log dx) | | | | | | {p:.2f} | | |")
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
+                    choices=["dam_break", "still_water", "options"])
+    ap.add_argument("--out", default="runs/accuracy_cost", help="prefix of OUT.csv and OUT.png")
+    ap.add_argument("--quick", action="store_true", help="fewer, coarser runs (a few minutes)")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        print("RESULT " + json.dumps(run_one(json.loads(args.one))))
+        return 0
+    import numba
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
+               platform.processor())
+    print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}; "
+          f"each run 1 rank x 1 thread", flush=True)
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    rows = []
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    for spec in ladders(args.ladders, args.quick):
+        p = subprocess.run([sys.executable, __file__, "--one", json.dumps(spec)], capture_output=True, text=True,
+                           env=env)
+        line = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")]
+        if p.returncode or not line:
+            print(f"run {spec['label']} failed (exit {p.returncode}):\n{p.stderr[-2000:]}", file=sys.stderr)
+            return 1
+        r = json.loads(line[0][7:])
+        rows.append(r)
+        print(f"  {r['ladder']:<20s} {r['label']:<34s} error {r['error']:.4f}  {r['wall_s']:7.1f} s  "
+              f"{r['particle_steps']:.3g} particle-steps  {r['peak_mb']:.0f} MB", flush=True)
+    keys = sorted({k for r in rows for k in r})
+    tmp = out.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    tmp.rename(out.with_suffix(".csv"))
+    plot(rows, out.with_suffix(".png"))
+    print()
+    print(markdown(rows))
+    print(f"\nwrote {out.with_suffix('.csv')} and {out.with_suffix('.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
