@@ -117,6 +117,26 @@ def run_case(n_target, steps, kernel, comm=None, case="dam_break", fuse=True):
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
 
 
+def memory(n_target, kernel):
+    """Peak resident memory per particle of the channel case at n_target particles
+    (one rank), after two steps: total, and above the interpreter's baseline."""
+    import resource
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.simulation import Simulation
+    comm = world()
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    sc = channel_scene(n_target, kernel)
+    t0 = time.perf_counter()
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    for _ in range(2):
+        sim.stepper.step()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    n = sim.n_global
+    print(f"  memory: channel {n} particles ({kernel}), 1 rank: peak RSS {peak / 1e6:.0f} MB = "
+          f"{peak / n:.0f} B/particle; above the {base / 1e6:.0f} MB baseline: {(peak - base) / n:.0f} B/particle "
+          f"({time.perf_counter() - t0:.0f} s for set-up and 2 steps)")
+
+
 def show(r):
     t = r["timers_ms"]
     comm_ms = t.get("halo", 0) + t.get("migrate", 0)
@@ -139,6 +159,7 @@ def main():
     ap.add_argument("--cases", nargs="+", default=["dam_break"], choices=list(CASES))
     ap.add_argument("--split", action="store_true",
                     help="also time pressure and viscosity as two pair loops (the unfused reference)")
+    ap.add_argument("--memory", type=int, metavar="N", help="only measure peak memory per particle at N particles")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--json", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -147,6 +168,9 @@ def main():
         r = run_case(args.sizes[0], args.steps, args.kernels[0], case=args.cases[0])
         if world().rank == 0:
             Path(args.json).write_text(json.dumps(r))
+        return 0
+    if args.memory:
+        memory(args.memory, args.kernels[0])
         return 0
     import numba
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
