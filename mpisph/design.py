@@ -20,8 +20,9 @@ KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md s
 H_OVER_DX = 1.2
 CFL = 0.2
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
-# particle-steps/s on one core of this machine, Gaussian kernel (docs/performance.md)
-RATE_1CORE = 0.156e6
+# particle-steps/s on one core of this machine, Gaussian kernel, fused pair loop:
+# 0.38-0.48 M measured on the 100 k channel (docs/performance.md); the lower figure
+RATE_1CORE = 0.38e6
 SPEEDUP_2RANKS = 2.0
 
 

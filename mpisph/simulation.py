@@ -30,8 +30,9 @@ def estimate(scene):
     dt = min(scene.time.dt_max_s, scene.time.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s))
     steps = int(math.ceil(scene.time.end_s / dt))
     # particle-steps/s on one core of this 2-core Xeon, measured by scripts/bench.py
-    # (docs/performance.md): 0.14 M with the Gaussian, 0.28 M with Wendland C2
-    rate = 0.28e6 if p.kernel == "wendland_c2" else 0.14e6
+    # (docs/performance.md, 100 k channel, fused loop): 0.38-0.48 M with the
+    # Gaussian, 1.07 M with Wendland C2; the lower figures
+    rate = 0.9e6 if p.kernel == "wendland_c2" else 0.38e6
     return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
                 memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0,
                 particle_steps=float(n_fluid) * steps, est_seconds_1core=float(n_fluid) * steps / rate)
