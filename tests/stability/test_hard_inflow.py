@@ -2,6 +2,7 @@
 import time
 
 import numpy as np
+import pytest
 
 from mpisph.scene import load
 from conftest import ROOT
@@ -94,3 +95,56 @@ def test_inflow_discharge_quadrupled_mid_run():
     assert np.all(np.abs(vol - 2.0 * t) <= inflow.n_layer * dx * dx + 1e-12)
     assert abs(spacing[0] / dx - 1) < 0.01, spacing      # measured 0.9976 dx: the first RK stage after the switch moves the old layer at the old U
     assert n > 0
+
+
+def subcritical_channel(zone_dx):
+    """6 m horizontal channel, friction bed, outflow at 6 m (a free overfall),
+    full from the start: 0.6 m of water at U = q / H = 1.67 m/s, fed by the
+    inflow at q = 1 m^2/s through 6 layers (Froude 0.69)."""
+    from mpisph.scene import FluidBlock
+    sc = short_channel(1.0, 4.0)
+    sc.physics.gravity_m_s2 = [0.0, -9.81]
+    sc.inflow.depth_m = 0.6
+    sc.inflow.controlled_zone_dx = zone_dx
+    sc.fluid = [FluidBlock(x_min_m=0.0, x_max_m=6.0, y_min_m=0.05, y_max_m=0.65, vx_m_s=1.0 / 0.6)]
+    return sc
+
+
+@pytest.mark.parametrize("zone_dx", [10.0, 0.0])
+def test_subcritical_inflow_with_and_without_the_controlled_zone(zone_dx):
+    """Hard because: in subcritical flow (Froude 0.69) waves run upstream
+    from the overfall and from the inlet's own disturbance; the paper needs
+    its controlled-velocity zone (~10 dx) there, or the water downstream
+    pushes the freshly injected layers back.
+
+    With the zone off (controlled_zone_dx = 0) the inlet keeps its minimum
+    buffer of one kernel support (0.36 m, mpisph.effects.inflow): measured,
+    that is enough for this inlet: no particle is pushed upstream of the inlet,
+    |drho/rho0| peaks at 3.6 % in both, and the discharge in the first metre
+    is 1.000 (zone on) and 0.99 (off) m^2/s at t = 4 s.  What the zone buys is
+    a discharge at the inlet fixed by construction.  Asserted for both: the
+    four stability checks (energy bound not applicable: the zone does work),
+    no backflow past the inlet, and depth and discharge over the first metre
+    within 3 % of the inflow's."""
+    t0 = time.perf_counter()
+    sc = subcritical_channel(zone_dx)
+    sim = new_sim(sc)
+    mon = Monitor(sim)
+    dx = sc.particles.dx_m
+    back = []
+
+    def after(m, row):
+        f = m.sim.fluid
+        back.append(int(np.count_nonzero(f.x[:f.n_owned] < sc.inflow.x_m - 0.5 * dx)))
+
+    mon.run(4.0, 0.05, after)
+    print(summary(mon, t0))
+    mon.assert_stable(4.0, rho_bound=0.05, check_ke=False)
+    assert max(back) == 0
+    f = sim.fluid
+    n = f.n_owned
+    first = (f.x[:n] >= 0.0) & (f.x[:n] < 1.0)
+    vol = f.mass[:n][first] / f.rho[:n][first]
+    depth, q = vol.sum(), (vol * f.vx[:n][first]).sum()
+    print(f"zone {zone_dx} dx: first metre depth {depth:.4f} m, q {q:.4f} m2/s")
+    assert abs(depth / 0.6 - 1) < 0.03 and abs(q / 1.0 - 1) < 0.03, (depth, q)
