@@ -101,7 +101,24 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
     depth, disch = d["depth"][rec], d["discharge"][rec]
     with np.errstate(invalid="ignore", divide="ignore"):
         vel = disch / depth
-    reach = uniform_reach(depth, vel, tol_time, tol_x)
+    if sc.get("domain", {}).get("periodic_x"):
+        # a periodic reach is uniform along x by construction: the whole reach is
+        # one station, and "steady" is judged on its mean velocity's trend over
+        # the window (a reach of a few hundred particles fluctuates by a few %
+        # about its mean; see cases/uniform_reach_tiny.toml)
+        with np.errstate(invalid="ignore"):
+            h_t, q_t = np.nanmean(depth, 1), np.nanmean(disch, 1)
+        v_t = q_t / h_t
+        t = d["time"][rec]
+        trend = abs(np.polyfit(t, v_t, 1)[0]) * (t[-1] - t[0])
+        if not np.all(np.isfinite(v_t)) or trend > tol_time * abs(np.mean(v_t)):
+            raise AnalysisError(f"{path}: the reach's mean velocity changes by {trend:.3g} m/s "
+                                f"({100 * trend / abs(np.mean(v_t)):.2g} %) over the last {window:g} of the run "
+                                f"(t = {t[0]:.4g} .. {t[-1]:.4g} s), more than --tol-time {tol_time:g}: "
+                                f"not steady; run longer or loosen --tol-time")
+        reach = (0, depth.shape[1])
+    else:
+        reach = uniform_reach(depth, vel, tol_time, tol_x)
     if reach is None:
         raise AnalysisError(f"{path}: no station is steady within {tol_time:g} over the last {window:g} of the run "
                             f"(t = {d['time'][k0]:.4g} .. {d['time'][-1]:.4g} s); run longer or loosen --tol-time")

@@ -33,7 +33,10 @@ def reach_design(n, slope, dx, alpha, q=None, depth=None):
     return d
 
 
-def run_reach(scene_text, folder, comm, log):
+def run_reach(scene_text, folder, comm, log, extensions=3):
+    """Run a trial reach and analyse it (rank 0); while it is not yet steady,
+    run on by half the planned time, at most ``extensions`` times.
+    Returns (wall seconds, analysis dict or None, error or None)."""
     from decomposition.comm import SlabDecomposition
     from . import output
     from .scene import from_dict
@@ -46,12 +49,25 @@ def run_reach(scene_text, folder, comm, log):
     comm.Barrier()
     sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), folder, log=log)
     t0 = time.perf_counter()
-    sim.run()
+    t_end = scene.time.end_s
+    for ext in range(extensions + 1):
+        sim.run(t_end=t_end)
+        res, err = None, None
+        if comm.rank == 0:
+            from .analysis import AnalysisError, analyse
+            try:
+                res = analyse(folder / "profiles.h5")
+            except AnalysisError as exc:
+                err = str(exc)
+        res, err = comm.bcast((res, err), root=0)
+        if res is not None or "not steady" not in (err or "") or ext == extensions:
+            break
+        t_end += 0.5 * scene.time.end_s
     wall = time.perf_counter() - t0
     if comm.rank == 0:
         output.write_marker(folder, "complete", scene=str(folder / "scene.toml"), ranks=comm.size,
-                            wall_seconds=wall, steps=sim.stepper.step_count)
-    return wall
+                            wall_seconds=wall, steps=sim.stepper.step_count, t_end=sim.stepper.t)
+    return wall, res, err
 
 
 def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max_iter=8, length=None,
@@ -73,15 +89,7 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
         dd = dict(d, c_rough=c)
         text = des.scene_text(dd, "periodic", length, name=f"calibrate_{it}", end_s=end_s)
         folder = out / f"iter{it}"
-        wall = run_reach(text, folder, comm, None)
-        res, err = None, None
-        if comm.rank == 0:
-            from .analysis import AnalysisError, analyse
-            try:
-                res = analyse(folder / "profiles.h5")
-            except AnalysisError as exc:
-                err = str(exc)
-        res, err = comm.bcast((res, err), root=0)
+        wall, res, err = run_reach(text, folder, comm, None)
         if err:
             say(f"[calibrate] iteration {it}: C_rough = {c:.5g}: {err}")
             history.append(dict(iteration=it, c_rough=c, n=math.nan, wall_s=wall, error=err))

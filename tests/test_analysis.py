@@ -117,3 +117,32 @@ def test_script_cli_and_bad_files(tmp_path):
     r = subprocess.run(cmd + [str(tmp_path / "bad.h5")], capture_output=True, text=True)
     assert r.returncode == 2 and "not a readable mpisph profiles file" in r.stderr
     assert "Traceback" not in r.stderr
+
+
+def write_periodic(path, trend, noise=0.02, seed=2):
+    """A periodic reach: 8 stations, 40 records of V = 2 m/s with +-noise
+    (relative, the fluctuation of a reach of a few hundred particles) and a
+    relative ``trend`` per record, depth 0.3 m."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(40) * 1.0
+    v = 2.0 * (1 + trend * t)[:, None] * (1 + noise * rng.standard_normal((40, 8)))
+    depth = np.full((40, 8), 0.3)
+    sc = dict(scene(), domain={"periodic_x": True})
+    with h5py.File(path, "w") as h:
+        h.attrs["records"] = 40
+        h.attrs["scene_json"] = json.dumps(sc)
+        h["x"], h["time"] = np.arange(8) * 0.5 + 0.25, t
+        for k, a in (("depth", depth), ("velocity", v), ("discharge", depth * v), ("density", np.full_like(depth, 1000.0))):
+            h[k] = a
+
+
+def test_periodic_reach_is_one_station_steady_by_its_trend(tmp_path):
+    """Per-station fluctuations of +-2 % would fail the station test; a
+    periodic reach is judged on its mean velocity's trend instead."""
+    write_periodic(tmp_path / "steady.h5", trend=0.0)
+    r = analysis.analyse(tmp_path / "steady.h5")
+    assert r["stations"] == 8 and r["velocity"] == pytest.approx(2.0, rel=0.01)
+    assert r["manning_n"] == pytest.approx(cal.manning_n(0.3, 2.0, S0), rel=0.01)
+    write_periodic(tmp_path / "rising.h5", trend=0.005)          # +4.5 % over the last 10 records
+    with pytest.raises(analysis.AnalysisError, match="not steady"):
+        analysis.analyse(tmp_path / "rising.h5")

@@ -15,7 +15,7 @@ from mpisph import calibration as cal
 def fake_reach(k, p):
     """A run_reach that writes a steady uniform-flow profiles file for the scene's
     C_rough: depth from the fluid block, V from n = k C^p (E8)."""
-    def run(text, folder, comm, log):
+    def run(text, folder, comm, log, extensions=3):
         sc = tomllib.loads(text)
         c = sc["walls"]["c_rough"]
         b = sc["fluid"][0]
@@ -33,7 +33,8 @@ def fake_reach(k, p):
             h["time"] = np.arange(rec, dtype=float)
             for name, val in (("depth", depth), ("velocity", v), ("discharge", depth * v), ("density", 1000.0)):
                 h[name] = np.full((rec, ns), val)
-        return 1.0
+        from mpisph.analysis import analyse
+        return 1.0, analyse(folder / "profiles.h5"), None
     return run
 
 
