@@ -7,6 +7,9 @@ measure its uniform flow (mpisph.analysis: the last quarter of the run must be
 steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough by the
 secant method on log C against log n (one step of n ~ C^(1/2) first: the wall
 stress rho C_rough v^2 balances the pull, so V ~ C^(-1/2) and n ~ C^(1/2)),
+from the third run on by a least-squares line of log n on log C through all
+runs (a small reach measures n only to a few %: measured +-5 % at D_a = 0.17,
+6 particles deep, where n also saturates near 0.030 for C_rough >= 0.021),
 starting from the E31 estimate, until |n_sim / n_target - 1| <= tol.
 
 Every rank runs the loop (launch it under mpiexec like ``run``): each reach
@@ -102,6 +105,23 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
         if abs(n_sim / n_target - 1) <= tol:
             break
         ok = [h for h in history if h["n"] == h["n"]]
+        if len(ok) >= 3:
+            # least squares of ln n on ln C over every run so far: a reach of a few
+            # hundred particles measures n to a few %, and a secant through the
+            # last two points chases that noise
+            import numpy as np
+            lc = np.log([h["c_rough"] for h in ok])
+            ln = np.log([h["n"] for h in ok])
+            if np.ptp(lc) > 0:
+                p, a0 = np.polyfit(lc, ln, 1)
+                scatter = float(np.std(ln - (a0 + p * lc)))
+                if p < 0.1:
+                    say(f"[calibrate] n hardly depends on C_rough here (ln n ~ {p:.2f} ln C, scatter "
+                        f"{100 * scatter:.1f} %): the target may be out of reach at D_a = {dx / d['depth']:.3g}")
+                p = min(max(p, 0.1), 2.0)
+                c_fit = math.exp((math.log(n_target) - a0) / p) if p > 0.1 else c * (n_target / n_sim) ** (1 / p)
+                c = min(max(c_fit, 0.25 * min(h["c_rough"] for h in ok)), 4.0 * max(h["c_rough"] for h in ok))
+                continue
         if len(ok) >= 2 and ok[-1]["n"] != ok[-2]["n"] and ok[-1]["c_rough"] != ok[-2]["c_rough"]:
             (c1, n1), (c2, n2) = (ok[-2]["c_rough"], ok[-2]["n"]), (ok[-1]["c_rough"], ok[-1]["n"])
             p = math.log(n2 / n1) / math.log(c2 / c1)            # local exponent d ln n / d ln C

@@ -168,9 +168,13 @@ def calibrate(args):
                     max_iter=args.max_iter, length=args.length, end_s=args.end_s, out=args.out, comm=comm,
                     c0=args.start)
         if comm.rank == 0 and args.write_scene:
-            from pathlib import Path
-            Path(args.write_scene).write_text(r["scene_text"])
-            print(f"[calibrate] scene written: {args.write_scene}")
+            if r["converged"]:
+                from pathlib import Path
+                Path(args.write_scene).write_text(r["scene_text"])
+                print(f"[calibrate] scene written: {args.write_scene}")
+            else:
+                print(f"[calibrate] not converged: {args.write_scene} not written (runs and "
+                      f"calibration.json are under {args.out})")
         return 0 if r["converged"] else 1
 
     return abort_on_error(go, comm=comm)
