@@ -289,6 +289,7 @@ def warmup():
             "effects": list(EFFECTS),
             "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
             "particles": {"dx_m": 0.1, "kernel": kernel},
+            "physics": {"max_speed_m_s": 2.5},          # the default inflow (q = 1 through 0.5 m) runs at 2 m/s
             "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04},
             "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45}],
             "time": {"end_s": 0.001},

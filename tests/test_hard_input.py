@@ -182,3 +182,10 @@ def test_scene_parser_under_random_mutation(data):
     assert (e["n_fluid"] >= 1 or "inflow" in scene.effects) and math.isfinite(e["dt"]) and e["dt"] > 0
     scene.resolved()
     scene.to_json()
+
+
+def test_warmup_compiles_every_effect():
+    """The set-up's `mpisph warmup` scene (every effect) is itself a valid scene."""
+    r = cli(["warmup"], timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "compiled and cached" in r.stdout
