@@ -12,7 +12,7 @@ from conftest import CASES, ROOT, mpirun
 
 @pytest.fixture(scope="module")
 def reach(tmp_path_factory):
-    """cases/uniform_reach_tiny.toml (a 4 m reach) for 60 s on 2 ranks,
+    """cases/uniform_reach_tiny.toml (an 8 m reach) for 60 s on 2 ranks,
     sampled every 0.5 s (tests/mpi/uniform_reach.py)."""
     out = tmp_path_factory.mktemp("reach") / "reach.json"
     r = mpirun(2, [ROOT / "tests" / "mpi" / "uniform_reach.py", CASES / "uniform_reach_tiny.toml", out], timeout=480)
@@ -43,9 +43,10 @@ def test_reach_reaches_steady_uniform_flow(reach):
     linear trend there, times the quarter's length).  The reach is steady in
     the mean, not still: the count of particles in the friction band (within
     r0 of the bed) flickers as the second row touches it, and the mean
-    velocity of this 480-particle reach wanders by about +-2 % on a 20-40 s
-    time scale (cases/uniform_reach_tiny.toml), so the last two quarters'
-    means agree to 3 %, not 1 %."""
+    velocity of a 480-particle reach wanders by about +-2 % on a 20-40 s
+    time scale, of this 960-particle one by under +-0.6 %
+    (cases/uniform_reach_tiny.toml); the last two quarters' means are asked
+    to agree to 3 % (measured 1.2 %: the reach still creeps up by 0.4 %)."""
     _, _, _, rows = reach
     last = quarter(rows, 3)
     t = np.array([r["t"] for r in last])
