@@ -309,6 +309,10 @@ class SlabDecomposition:
         off = self.comm.exscan(n) or 0
         return (0 if self.rank == 0 else off), self.comm.allreduce(n)
 
+    def gather(self, obj):
+        """Python objects from every rank, in rank order, on rank 0 (None elsewhere)."""
+        return self.comm.gather(obj, root=0)
+
     def gatherv(self, a):
         """Rows of a from every rank, concatenated in rank order, on rank 0 (None elsewhere)."""
         a = np.ascontiguousarray(a)

@@ -22,6 +22,8 @@ import time
 import tomllib
 from pathlib import Path
 
+import numpy as np
+
 from . import calibration as cal
 from . import design as des
 
@@ -109,7 +111,6 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
             # least squares of ln n on ln C over every run so far: a reach of a few
             # hundred particles measures n to a few %, and a secant through the
             # last two points chases that noise
-            import numpy as np
             lc = np.log([h["c_rough"] for h in ok])
             ln = np.log([h["n"] for h in ok])
             if np.ptp(lc) > 0:

@@ -72,39 +72,10 @@ def write(sim, folder, crash_for_test=False):
                 output=sim.output_state(), n_global_initial=sim.n_global)
     final = _path(folder, st.step_count)
     tmp = final.with_name("." + final.name + ".tmp")
-    off, total = d.offsets(n)
     attrs = dict(meta_json=json.dumps(meta), scene_json=sim.scene.to_json(),
-                 scene_resolved=json.dumps(sim.scene.resolved(), default=str), particles=total)
-
-    def fill(h, rows):
-        h.attrs.update(attrs)
-        g = h.create_group("particles")
-        for k in FIELDS:
-            g.create_dataset(k, shape=(total,), dtype=np.int64 if k == "id" else np.float64)
-        return g
-
-    if use_mpio(d):
-        with h5py.File(tmp, "w", driver="mpio", comm=d.comm) as h:
-            g = fill(h, None)
-            if n:
-                for k in FIELDS:
-                    g[k][off:off + n] = getattr(f, k)[:n]
-            if crash_for_test:
-                raise RuntimeError("simulated crash during a checkpoint write (MPISPH_TEST_CRASH_IN_CHECKPOINT)")
-            h.attrs["complete"] = 1
-    else:
-        data = {k: np.ascontiguousarray(getattr(f, k)[:n]) for k in FIELDS}
-        if d.size > 1:
-            data = {k: d.gatherv(a) for k, a in data.items()}
-        if d.rank == 0:
-            with h5py.File(tmp, "w") as h:
-                g = fill(h, None)
-                for k in FIELDS:
-                    g[k][:] = data[k]
-                if crash_for_test:
-                    raise RuntimeError("simulated crash during a checkpoint write (MPISPH_TEST_CRASH_IN_CHECKPOINT)")
-                h.attrs["complete"] = 1
-    d.barrier()
+                 scene_resolved=json.dumps(sim.scene.resolved(), default=str), particles=d.offsets(n)[1])
+    write_arrays(tmp, d, {k: np.ascontiguousarray(getattr(f, k)[:n]) for k in FIELDS}, attrs,
+                 crash_for_test=crash_for_test)
     if d.rank == 0:
         os.replace(tmp, final)
         for old in sorted(Path(folder).glob("checkpoint_*.h5"))[:-max(1, sim.scene.checkpoint.keep)]:
@@ -113,11 +84,19 @@ def write(sim, folder, crash_for_test=False):
     return final
 
 
-def write_arrays(path, d, arrays, attrs):
+def write_arrays(path, d, arrays, attrs, crash_for_test=False):
     """Per-rank rows of ``arrays`` (name -> array) as one HDF5 file of
-    ``/particles/<name>`` datasets (collective; mpio or gathered to rank 0)."""
+    ``/particles/<name>`` datasets and root ``attrs`` (collective; ``mpio``,
+    each rank its rows, or gathered to rank 0).  The attribute ``complete``
+    = 1 is set last, so a file cut short by a crash is never valid."""
     n = len(arrays["x"])
     off, total = d.offsets(n)
+
+    def finish(h):
+        if crash_for_test:
+            raise RuntimeError("simulated crash during a checkpoint write (MPISPH_TEST_CRASH_IN_CHECKPOINT)")
+        h.attrs["complete"] = 1
+
     if use_mpio(d):
         with h5py.File(path, "w", driver="mpio", comm=d.comm) as h:
             h.attrs.update(attrs)
@@ -126,6 +105,7 @@ def write_arrays(path, d, arrays, attrs):
             if n:
                 for k, a in arrays.items():
                     dsets[k][off:off + n] = a
+            finish(h)
     else:
         data = {k: d.gatherv(a) for k, a in arrays.items()} if d.size > 1 else arrays
         if d.rank == 0:
@@ -134,6 +114,7 @@ def write_arrays(path, d, arrays, attrs):
                 g = h.create_group("particles")
                 for k, a in data.items():
                     g.create_dataset(k, data=a)
+                finish(h)
     d.barrier()
 
 

@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+from .checkpoint import FIELDS as KEPT, write_arrays     # the last good state: a checkpoint's fields
+from .geometry import crossed_walls
 from .jit import jit
 
 FINITE, DENSITY, WALL, ACCEL, DT = 1, 2, 3, 4, 5
@@ -78,9 +80,10 @@ class Guard:
         self.rho_lo, self.rho_hi = rho0 * (1 - g.density_tolerance), rho0 * (1 + g.density_tolerance)
         self.wall_tol = g.wall_tolerance_dx * sc.particles.dx_m
         self.segments = sc.walls.segments
-        self.good = None           # (t, step, arrays) of the last state that passed
+        self.good = None           # (t, step, n) of the last state that passed; its rows in _buf
+        self._buf = {}
 
-    def local_failure(self, code_hint=None):
+    def local_failure(self):
         """(code, index) of this rank's first failing particle, or None."""
         f = self.sim.fluid
         n = f.n_owned
@@ -88,7 +91,6 @@ class Guard:
         if k >= 0:
             return code, k
         if self.segments and self.wall_tol >= 0:
-            from .geometry import crossed_walls
             bad = crossed_walls(f.x[:n], f.y[:n], self.segments, tol=self.wall_tol)
             if len(bad):
                 return WALL, int(bad[0])
@@ -104,8 +106,11 @@ class Guard:
             self.stop(fail)
         f = self.sim.fluid
         n = f.n_owned
-        from .checkpoint import FIELDS
-        self.good = (st.t, st.step_count, {k: getattr(f, k)[:n].copy() for k in FIELDS})
+        if not self._buf or len(self._buf["x"]) < n:          # grown, not reallocated per check
+            self._buf = {k: np.empty(max(n, 16) * 3 // 2, getattr(f, k).dtype) for k in KEPT}
+        for k in KEPT:
+            self._buf[k][:n] = getattr(f, k)[:n]
+        self.good = (st.t, st.step_count, n)
 
     def stop(self, fail, reason=None):
         """Every rank: gather the failures, write the last good state, raise BlowUp."""
@@ -116,7 +121,7 @@ class Guard:
             report = dict(rank=d.rank, what=WHAT[code], id=int(f.id[k]), x=float(f.x[k]), y=float(f.y[k]),
                           vx=float(f.vx[k]), vy=float(f.vy[k]), rho=float(f.rho[k]),
                           effects=contributions(st, k))
-        reports = [r for r in d.comm.gather(report, root=0) or [] if r]
+        reports = [r for r in d.gather(report) or [] if r]
         saved = self.write_last_good()
         msg = None
         if d.rank == 0:
@@ -140,8 +145,8 @@ class Guard:
         sim = self.sim
         if sim.folder is None or self.good is None:
             return None
-        from .checkpoint import write_arrays
-        t, step, arrays = self.good
+        t, step, n = self.good
         path = sim.folder / "blowup_last_good.h5"
-        write_arrays(path, sim.decomp, arrays, dict(t=t, step=step, scene_json=sim.scene.to_json()))
+        write_arrays(path, sim.decomp, {k: self._buf[k][:n] for k in KEPT},
+                     dict(t=t, step=step, scene_json=sim.scene.to_json()))
         return t, step, path

@@ -62,10 +62,7 @@ class Simulation:
                                      scene.c_s, ph.gamma, ph.gravity_m_s2)
         self.n_global = len(init["x"])
         self.walls_global = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m)
-        # initial bounds from the particle histogram (identical on every rank)
-        d.balance(np.bincount(np.clip(np.floor((init["x"] - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
-                              minlength=d.ncols).astype(float))
-        mine = d.owns(init["x"])
+        mine = self._balance(init["x"])
         self.fluid = Fluid(int(mine.sum() * 1.5) + 64)
         self.fluid.set_owned({k: v[mine] for k, v in init.items()})
         self.timers = {}
@@ -93,6 +90,15 @@ class Simulation:
         self.stop_requested = False    # set by a signal handler: checkpoint and stop at the next step
         self.stopped = None            # why run() stopped early: "steps" or "signal"
         self.last_checkpoint = None
+        self._n_checkpoints = 0
+
+    def _balance(self, x):
+        """Slab bounds from the histogram of all particles' x (identical on every
+        rank); returns the mask of the particles this rank owns."""
+        d = self.decomp
+        d.balance(np.bincount(np.clip(np.floor((x - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
+                              minlength=d.ncols).astype(float))
+        return d.owns(x)
 
     # ------------------------------------------------------------ checkpoints
     def output_state(self):
@@ -110,10 +116,7 @@ class Simulation:
         from . import checkpoint
         meta, _, data = checkpoint.read(path)
         d, st = self.decomp, self.stepper
-        x = data["x"]
-        d.balance(np.bincount(np.clip(np.floor((x - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
-                              minlength=d.ncols).astype(float))
-        mine = d.owns(x)
+        mine = self._balance(data["x"])
         self.fluid.set_owned({k: v[mine] for k, v in data.items()})
         st.set_bounds()
         st.t, st.step_count, st.dt = float(meta["t"]), int(meta["step"]), float(meta["dt"])
@@ -129,7 +132,7 @@ class Simulation:
     def _checkpoint(self):
         from . import checkpoint
         # tests: MPISPH_TEST_CRASH_IN_CHECKPOINT=k fails the k-th checkpoint write mid-file
-        self._n_checkpoints = getattr(self, "_n_checkpoints", 0) + 1
+        self._n_checkpoints += 1
         crash = os.environ.get("MPISPH_TEST_CRASH_IN_CHECKPOINT", "") == str(self._n_checkpoints)
         self.last_checkpoint = checkpoint.write(self, self.folder, crash_for_test=crash)
         if self.decomp.rank == 0 and self.log:
@@ -187,27 +190,24 @@ class Simulation:
         whole = t_end is None          # the CLI's call: the final state is always written
         t_end = sc.time.end_s if t_end is None else t_end
         # the writers live across calls, so run(t1); run(t2) appends to one file
-        if write and self.folder is not None and self._writer is None and self._resume is not None:
-            # a restart: append to the files of the run, from the checkpoint's positions
+        if write and self.folder is not None and self._writer is None:
+            # a restart (self._resume from restore) appends to the run's files from the
+            # checkpoint's positions; a new run writes its first snapshot and record
             r = self._resume
-            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, resume=r["snap_index"])
+            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields,
+                                                 resume=r["snap_index"] if r else None)
+            if r is None:
+                self._writer.write(st.t, st.step_count, self._with_pressure())
             interval = sc.output.snapshot_interval_s
-            self._next_snap = r["next_snap"] if r["next_snap"] is not None else (
+            self._next_snap = r["next_snap"] if r and r["next_snap"] is not None else (
                 st.t + interval if interval > 0 else math.inf)
             if sc.profiles.interval_s > 0:
                 from .profiles import ProfileRecorder
-                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"])
-                self._next_prof = r["next_prof"] if r["next_prof"] is not None else st.t + sc.profiles.interval_s
-        elif write and self.folder is not None and self._writer is None:
-            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields)
-            self._writer.write(st.t, st.step_count, self._with_pressure())
-            interval = sc.output.snapshot_interval_s
-            self._next_snap = st.t + interval if interval > 0 else math.inf
-            if sc.profiles.interval_s > 0:
-                from .profiles import ProfileRecorder
-                self._prof = ProfileRecorder(self.folder, sc, d)
-                self._prof.record(st.t, self.fluid)
-                self._next_prof = st.t + sc.profiles.interval_s
+                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None)
+                if r is None:
+                    self._prof.record(st.t, self.fluid)
+                self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
+                    st.t + sc.profiles.interval_s)
         writer = self._writer if write else None
         prof = self._prof if write else None
         interval, p_int = sc.output.snapshot_interval_s, sc.profiles.interval_s
