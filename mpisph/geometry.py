@@ -57,6 +57,52 @@ def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity):
     return out
 
 
+def clear_wall_layer(x, y, walls, segments, gap, r0):
+    """Move fluid particles that start closer than ``gap`` to a wall particle
+    out to ``gap`` (in place); returns (count moved, largest move in m).
+
+    Why: E6 stores d0 ((r0/r)^2 - 1)^2 / 4 per unit mass and wall particle
+    at distance r < r0 (~1e7 d0 at r = 0.01 r0, held finite only by
+    r_floor); a particle placed there is thrown at sqrt(2 U), km/s, and
+    compresses the water by far more than its own weight ever could
+    (tests/stability/test_hard_walls.py).  No flow of the scene can put it
+    there -- the barrier is what stops particles -- only an initial state
+    can.  So, like a case generator that clears fluid from a boundary layer,
+    the start moves such particles along the fluid-side normal of the nearest
+    wall particle's segment, repeated (a wall particle off to the side, a
+    corner), until every wall particle is at least ``gap`` away; mass and
+    ids stay, and
+    ``gap = 0.9 r0`` leaves at most 0.014 d0 per wall pair.
+    """
+    if gap <= 0 or walls is None or walls.n == 0 or len(x) == 0:
+        return 0, 0.0
+    # candidates: closer than gap to a wall segment (every wall particle lies on one)
+    near = np.zeros(len(x), bool)
+    for x0, y0, x1, y1 in segments:
+        sx, sy = x1 - x0, y1 - y0
+        t = np.clip(((x - x0) * sx + (y - y0) * sy) / (sx * sx + sy * sy), 0.0, 1.0)
+        near |= np.hypot(x - x0 - t * sx, y - y0 - t * sy) < gap
+    moved, largest = 0, 0.0
+    for i in np.flatnonzero(near):
+        x0, y0 = x[i], y[i]
+        close = np.flatnonzero((np.abs(walls.x - x0) < gap + r0) & (np.abs(walls.y - y0) < gap + r0))
+        wx, wy = walls.x[close], walls.y[close]
+        for _ in range(64):
+            r = np.hypot(x[i] - wx, y[i] - wy)
+            j = int(np.argmin(r))
+            if r[j] >= gap * (1 - 1e-9):
+                break
+            # along the wall's fluid-side normal: off a wall particle's axis
+            # the direction from it would slide the particle along the wall
+            x[i] += (gap - r[j]) * walls.nx[close[j]]
+            y[i] += (gap - r[j]) * walls.ny[close[j]]
+        d = float(np.hypot(x[i] - x0, y[i] - y0))
+        if d > 0:
+            moved += 1
+            largest = max(largest, d)
+    return moved, largest
+
+
 def crossed_walls(x, y, segments, tol=0.0):
     """Indices of particles on the wrong side of a wall segment.
 

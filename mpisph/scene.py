@@ -63,6 +63,7 @@ class Walls:
     p1: float = 4.0                 # E6 repulsive exponent
     p2: float = 2.0                 # E6 attractive exponent
     r_floor_over_r0: float = 0.02   # E6 evaluated at max(r, r_floor): finite force as r -> 0
+    start_gap_over_r0: float = 0.9  # fluid particles that start closer than this * r0 to a wall particle are moved out to it (0: off)
     segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
     c_rough: float = 0.0            # friction: E17 roughness coefficient C_rough (dimensionless)
 
@@ -324,6 +325,8 @@ def validate(scene: Scene, path):
         raise SceneError(path, "walls.p1", f"need p1 > p2 > 0 (got p1 = {w.p1}, p2 = {w.p2})")
     if not 0 < w.r_floor_over_r0 < 1:
         raise SceneError(path, "walls.r_floor_over_r0", f"must lie in (0, 1) (got {w.r_floor_over_r0})")
+    if not 0 <= w.start_gap_over_r0 <= 1:
+        raise SceneError(path, "walls.start_gap_over_r0", f"must lie in [0, 1], 0 meaning off (got {w.start_gap_over_r0})")
     for i, s in enumerate(w.segments):
         seg = _number_list(path, f"walls.segments[{i}]", s, 4)
         if seg[0] == seg[2] and seg[1] == seg[3]:

@@ -62,6 +62,13 @@ class Simulation:
                                      scene.c_s, ph.gamma, ph.gravity_m_s2)
         self.n_global = len(init["x"])
         self.walls_global = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m)
+        # fluid started inside the E6 layer is moved out (every rank the same, before the split)
+        self.moved_from_walls = geometry.clear_wall_layer(init["x"], init["y"], self.walls_global, scene.walls.segments,
+                                                          scene.walls.start_gap_over_r0 * scene.r0, scene.r0)
+        if self.moved_from_walls[0] and log and d.rank == 0:
+            log.write(f"[mpisph] moved {self.moved_from_walls[0]} fluid particle(s) that started closer than "
+                      f"{scene.walls.start_gap_over_r0:g} r0 to a wall out to that distance (largest move "
+                      f"{self.moved_from_walls[1]:.3g} m; walls.start_gap_over_r0, 0 = off)\n")
         mine = self._balance(init["x"])
         self.fluid = Fluid(int(mine.sum() * 1.5) + 64)
         self.fluid.set_owned({k: v[mine] for k, v in init.items()})

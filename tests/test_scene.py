@@ -56,6 +56,7 @@ BAD = [
     ("kernel", {"particles.kernel": "cubic"}, "particles.kernel", "allowed: gaussian, wendland_c2"),
     ("type", {"physics.alpha": "lots"}, "physics.alpha", "must be a number"),
     ("gravity", {"physics.gravity_m_s2": [0.0]}, "physics.gravity_m_s2", "list of 2"),
+    ("start_gap", {"walls.start_gap_over_r0": 1.5}, "walls.start_gap_over_r0", "must lie in [0, 1]"),
 ]
 
 

@@ -12,10 +12,10 @@ from conftest import CASES, ROOT, mpirun
 
 @pytest.fixture(scope="module")
 def reach(tmp_path_factory):
-    """cases/uniform_reach_tiny.toml (an 8 m reach) for 60 s on 2 ranks,
+    """cases/uniform_reach_tiny.toml (an 8 m reach) for 90 s on 2 ranks,
     sampled every 0.5 s (tests/mpi/uniform_reach.py)."""
     out = tmp_path_factory.mktemp("reach") / "reach.json"
-    r = mpirun(2, [ROOT / "tests" / "mpi" / "uniform_reach.py", CASES / "uniform_reach_tiny.toml", out], timeout=480)
+    r = mpirun(2, [ROOT / "tests" / "mpi" / "uniform_reach.py", CASES / "uniform_reach_tiny.toml", out], timeout=600)
     assert r.returncode == 0, r.stdout + r.stderr
     data = json.loads(out.read_text())
     return load(CASES / "uniform_reach_tiny.toml"), data, data["p0"], data["rows"]
@@ -39,26 +39,22 @@ def test_momentum_budget_is_exact(reach):
 
 
 def test_reach_reaches_steady_uniform_flow(reach):
-    """The reach is settling, not yet steady to the issue's 1 %: the linear
-    trend of its mean velocity over the last quarter (times the quarter's
-    length) is under 3 %, and the depth is constant to 1 %.
+    """The issue's steady state: the linear trend of the mean velocity over
+    the last quarter of the run (times the quarter's length) is under 1 % of
+    its mean, and the depth is constant to 1 %.  The reach started as a plug
+    at 1.6 m/s, so it had to lose about 20 % of its speed to get there
+    (asserted too: it is not steady merely because nothing happened).
 
-    Not the issue's 1 %: after the plug start the reach dips to 1.50 m/s and
-    then creeps up as its vertical profile develops, on the time scale
-    H^2 / nu_art = 0.09 m^2 / (alpha c_s h / 8 = 1.6e-3 m^2/s) = 56 s, so at
-    60 s it is still rising: measured +1.7 % over the last quarter in a clean
-    build (and 0.4 % in a build whose Gaussian differed in the last bit).
-    Under 1 % needs about 4 of those time scales, 4 min of 2-rank CPU on this
-    reach, which CI does not run; the third quarter's mean was 4 % below the
-    last one's (1.539 against 1.601 m/s).  The friction band also flickers (particles
-    crowd into and leave the bed row), so the mean velocity of a 1 m reach
-    wanders by +-9 %, of a 4 m reach by +-2 % (cases/uniform_reach_tiny.toml)."""
+    alpha = 0.1 here: with the paper's 0.01 this shallow reach swings by
+    +-4 % over ~100 s and never settles to 1 % (cases/uniform_reach_tiny.toml
+    gives the measured series)."""
     _, _, _, rows = reach
     last = quarter(rows, 3)
     t = np.array([r["t"] for r in last])
     v = np.array([r["V"] for r in last])
     trend = np.polyfit(t, v, 1)[0] * (t[-1] - t[0])
-    assert abs(trend) < 0.03 * v.mean(), (trend, v.mean())
+    assert abs(trend) < 0.01 * v.mean(), (trend, v.mean())
+    assert v.mean() < 0.9 * 1.6
     h4 = [r["H"] for r in quarter(rows, 3)]
     assert np.ptp(h4) < 0.01 * np.mean(h4)
 

@@ -1,6 +1,6 @@
 """Run a periodic reach under mpiexec; rank 0 writes its time series as JSON.
 
-    mpiexec -n 2 python -m mpi4py tests/mpi/uniform_reach.py SCENE OUT.json [EVERY_S]
+    mpiexec -n 2 python -m mpi4py tests/mpi/uniform_reach.py SCENE OUT.json [EVERY_S [END_S]]
 
 Each row holds the time, the mean velocity V, the streamwise momentum P, the
 mean depth H (volume / length) and the friction and wall impulses, all summed
@@ -14,8 +14,10 @@ from mpisph.scene import load
 from mpisph.simulation import Simulation
 
 
-def main(scene_path, out, every=0.5):
+def main(scene_path, out, every=0.5, end=None):
     sc = load(scene_path)
+    if end is not None:
+        sc.time.end_s = end
     comm = world()
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
     f = sim.fluid

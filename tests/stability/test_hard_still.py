@@ -39,7 +39,12 @@ def pressure(sc, rho):
     "same tank holds its surface at 0.294 m and its bed pressure constant (5221 Pa, above "
     "hydrostatic).  Each reset lowers the pressure to rho0 g (eta - z) with eta = top particle + "
     "dx/2, which no longer holds the particles at their spacing; the column compacts, eta drops, "
-    "the next reset lowers it further: density is decoupled from the particle positions"))
+    "the next reset lowers it further: density is decoupled from the particle positions.  Tried "
+    "(2026-12-14): eta chosen so that each column keeps its volume sum m/rho -- holds this tank "
+    "(top 0.2874 m constant from 40k to 100k steps, bed pressure +0.3 %) after a one-time 7.5 mm "
+    "settling, but the level then follows each column's mean compression, amplified by "
+    "c_s^2 / (g H) ~ 100: in the splash case below the mid-depth pressure differed between columns "
+    "by 0.46-4.3x; rejected"))
 def test_still_water_100k_steps_with_reinit_does_not_drift():
     """A 0.6 m x 0.3 m tank (dx = 0.05, 66 particles, 6 deep), hydrostatic
     re-initialisation every 200 steps, initial damping for the first second,

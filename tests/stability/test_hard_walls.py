@@ -32,30 +32,55 @@ def near_wall_tank(gap_over_r0):
     return sc
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "E6 at 0.01 r0 holds ~1e8 J/kg (sqrt(2U) = 14 km/s): the particles are shot into the water at "
-    "~1e4 m/s within 10 steps and compress it by > 60 % (density bound, or the run's own blow-up "
-    "guard); run on in 50-step chunks, vmax reached 1.4e5 m/s, KE ~ 100 x the energy available, "
-    "because the force condition dt = force_coef sqrt(h/|a|) takes h as the length scale while the "
-    "E6 force varies over r (0.01-0.1 r0).  Needs a method decision (a wall-distance dt condition "
-    "and/or a bounded E6 potential), not a bound change"))
 def test_particles_started_one_percent_of_r0_from_a_wall():
-    """The bottom row and left column of a block start 0.01 r0 from the bed
-    and the left wall (r_floor = 0.02 r0, so the nearest wall particles act
-    with the floored force; the others at 0.1-0.5 r0 with (r0/r)^4).
+    """The bottom row and outer columns of a block start 0.01 r0 from the bed
+    and the side walls, on the E6 singularity.
 
-    Hard because: the E6 force there is ~1e10 m/s^2 and its potential
-    d0 ((r0/r)^2 - 1)^2 / 4 up to ~1e8 J/kg; the run must stay finite, keep
-    every particle inside, and (energy) KE can never exceed that potential
-    plus gravity's work, whatever the time step does.  Density bound 10 %:
-    the ejected particles move far above c_s, so no tighter bound is physical.
-    Run for 2e-4 s, sampled every 1e-5 s (the time step is ~1e-7 s)."""
+    Hard because: E6 holds d0 ((r0/r)^2 - 1)^2 / 4 per unit mass and wall
+    particle there (~1e8 J/kg at 0.01 r0, ~1e7 at r_floor = 0.02 r0); taken
+    at face value it throws those particles into the water at km/s
+    (test_singular_start_without_clearing_blows_up below).  The method's
+    answer (geometry.clear_wall_layer, walls.start_gap_over_r0 = 0.9): a
+    start inside the wall layer is an initial-state defect that no flow can
+    produce -- the barrier is what stops particles -- so the start moves
+    such particles out to 0.9 r0 from every wall particle (mass and ids
+    kept) and says so.  Asserted: exactly the 34 particles of the bottom
+    row and outer columns moved, all now >= 0.9 r0 from every wall particle;
+    then, over 0.3 s, the case's own bounds: density within 10 % (measured
+    4.9 %, against 3.8 % for the control below: the moved particles keep up
+    to ~0.04 d0 of E6 potential and sit 0.1 dx under the next row), KE
+    within the energy budget, finite, nothing beyond a wall."""
+    import numpy as np
     t0 = time.perf_counter()
     sc = near_wall_tank(0.01)
-    mon = Monitor(new_sim(sc))
-    mon.run(2e-4, 1e-5)
+    sim = new_sim(sc)
+    assert sim.moved_from_walls[0] == 20 + 2 * 8 - 2
+    f, w = sim.fluid, sim.walls_global
+    n = f.n_owned
+    r = np.hypot(f.x[:n, None] - w.x[None], f.y[:n, None] - w.y[None])
+    assert r.min() >= 0.9 * sc.r0 * (1 - 1e-9)
+    mon = Monitor(sim)
+    mon.run(0.3, 0.02)
     print(summary(mon, t0))
-    mon.assert_stable(2e-4, rho_bound=0.1)
+    mon.assert_stable(0.3, rho_bound=0.1)
+
+
+def test_singular_start_without_clearing_blows_up():
+    """What the clearing prevents: with walls.start_gap_over_r0 = 0 the same
+    start keeps its 1e7 J/kg and, within 2e-4 s, either compresses the water
+    by over 10 % or trips the blow-up guard (measured before the clearing
+    existed: particles at ~1e4 m/s within 10 steps, > 60 % compression)."""
+    from mpisph.guard import BlowUp
+    sc = near_wall_tank(0.01)
+    sc.walls.start_gap_over_r0 = 0.0
+    sim = new_sim(sc)
+    assert sim.moved_from_walls[0] == 0
+    mon = Monitor(sim)
+    try:
+        mon.run(2e-4, 1e-5)
+    except BlowUp:
+        return
+    assert mon.max_rho_dev() > 0.1 or not all(r["finite"] for r in mon.rows)
 
 
 def test_particles_started_at_r0_from_a_wall_control():
