@@ -12,6 +12,8 @@ Messages: counts first, then one contiguous buffer per direction.
 import sys
 import traceback
 
+import math
+
 import numpy as np
 from mpi4py import MPI
 
@@ -289,6 +291,16 @@ class SlabDecomposition:
         out = np.empty_like(a)
         self.comm.Allreduce(a, out, op=MPI.SUM)
         return out
+
+    def fsum_columns(self, rows):
+        """Exactly rounded sums (math.fsum) of each row of ``rows`` (k x ncols,
+        per-column values of this rank's columns) over every column of every
+        rank: the same bits whatever the decomposition, because each column
+        lies in one slab and fsum does not depend on the order."""
+        rows = np.asarray(rows, np.float64)
+        keep = rows[:, np.any(rows != 0.0, axis=0)]
+        parts = self.comm.allgather(keep)
+        return np.array([math.fsum(v for p in parts for v in p[k]) for k in range(rows.shape[0])])
 
     def max_array(self, values):
         a = np.ascontiguousarray(values, np.float64)

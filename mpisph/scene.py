@@ -97,6 +97,7 @@ class DensityFilterParams:
 class HydrostaticReinitParams:
     period_steps: int = 200         # hydrostatic_reinit: run every this many steps
     gap_over_dx: float = 2.0        # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
+    level_weight: float = 0.1       # hydrostatic_reinit: eta = top + dx/2 + delta, delta averaged with this weight per reset (0: literal, drifts)
 
 
 @dataclass
@@ -409,6 +410,9 @@ def validate(scene: Scene, path):
             raise SceneError(path, f"{sec}.period_steps", f"must be >= 1 (got {getattr(scene, sec).period_steps})")
     if not scene.density_filter.k_std > 0:
         raise SceneError(path, "density_filter.k_std", f"must be > 0 (got {scene.density_filter.k_std})")
+    if not 0 <= scene.hydrostatic_reinit.level_weight <= 1:
+        raise SceneError(path, "hydrostatic_reinit.level_weight",
+                         f"must lie in [0, 1], 0 meaning the literal surface (got {scene.hydrostatic_reinit.level_weight})")
     if not scene.hydrostatic_reinit.gap_over_dx > 0:
         raise SceneError(path, "hydrostatic_reinit.gap_over_dx", f"must be > 0 (got {scene.hydrostatic_reinit.gap_over_dx})")
     pr = scene.profiles

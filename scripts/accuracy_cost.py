@@ -18,9 +18,15 @@ memory is its own):
   water the density filter and the hydrostatic re-initialisation with their
   periods;
 
-Not here yet: the periodic uniform-flow reach against a row of Table 1 at
-several D_a (each run must reach uniform flow: tens of minutes to hours on
-this machine); docs/accuracy_cost.md says what is measured instead.
+* ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
+  Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
+  long, 4 relaxation times, at dx = 0.1, 0.075, 0.06 m (D_a = 0.17, 0.13,
+  0.10) with the paper's alpha = 0.01, and at the two finer dx with alpha
+  from the similarity criterion E30 (C_alpha D_a / kappa = 1; no alpha >= 0
+  meets it at D_a > kappa / 2.5 = 0.16); error = |H_sim / H_paper - 1|
+  with H_sim the normal depth (E9) of the simulated n at the row's q, and
+  n's error recorded.  These runs use 2 ranks x 1 thread (mpiexec), the
+  others 1 x 1; the table says which.
 
 Cost = wall seconds of the run loop (start-up and the numba cache load
 excluded), particle-steps, peak resident memory of the process (MB, the
@@ -112,7 +118,41 @@ def measure_still_water(sim, sc):
                 v_spurious=vmax / math.sqrt(G * 1.0), depth_m=eta)
 
 
-SCENES = {"dam_break": (dam_break_scene, measure_dam_break), "still_water": (still_water_scene, measure_still_water)}
+REACH_ROW = dict(c_rough=0.004, q_m2s=2.0, depth_m=0.593, manning_n=0.0213)     # Table 1
+
+
+def reach_scene(spec):
+    from mpisph import calibration as cal
+    from mpisph.scene import from_dict
+    import tomllib
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import table1
+    row = dict(REACH_ROW, alpha=spec["alpha"] if spec["alpha"] != "E30" else
+               cal.alpha_for_similarity(spec["dx"] / REACH_ROW["depth_m"]))
+    spec["alpha_used"] = row["alpha"]
+    text = table1.reach_scene(row, spec["dx"], 1.2, 8.0, 4.0, "accuracy_cost_reach")
+    spec["scene_text"] = text
+    return from_dict(tomllib.loads(text), "accuracy_cost_reach.toml")
+
+
+def measure_reach(sim, sc, spec):
+    """Runs through mpisph.calibrate.run_reach (its own Simulation, so that
+    it runs on while the reach is unsteady); ``sim`` is not used."""
+    from decomposition.comm import world
+    from mpisph import calibration as cal
+    from mpisph.calibrate import run_reach
+    folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
+    wall, res, err = run_reach(spec.pop("scene_text"), folder, world(), None)
+    if res is None:
+        raise RuntimeError(f"reach {spec['label']}: {err}")
+    h_sim = float(cal.normal_depth(REACH_ROW["q_m2s"], res["manning_n"], 0.01))
+    return dict(error=abs(h_sim / REACH_ROW["depth_m"] - 1), H_sim=h_sim, n_sim=res["manning_n"],
+                n_err=res["manning_n"] / REACH_ROW["manning_n"] - 1, d_a=spec["dx"] / REACH_ROW["depth_m"],
+                wall_in_reach_s=wall)
+
+
+SCENES = {"dam_break": (dam_break_scene, measure_dam_break), "still_water": (still_water_scene, measure_still_water),
+          "reach": (reach_scene, measure_reach)}
 
 
 def run_one(spec):
@@ -122,16 +162,30 @@ def run_one(spec):
     build, measure = SCENES[spec["case"]]
     sc = build(spec)
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
-    steps = [0]
-    sim.stepper.end_hooks.append(lambda st: steps.__setitem__(0, steps[0] + 1))
-    n = sim.n_global
-    t0 = time.perf_counter()
-    out = measure(sim, sc)
-    wall = time.perf_counter() - t0
+    if spec["case"] == "reach":
+        # run_reach builds its own Simulation; count its steps from run.json
+        t0 = time.perf_counter()
+        out = measure(None, sc, spec)
+        wall = time.perf_counter() - t0
+        folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
+        info = json.loads((folder / "run.json").read_text()) if comm.rank == 0 else {}
+        steps = int(info.get("steps", 0))
+        from mpisph.geometry import fluid_blocks
+        ph = sc.physics
+        n = len(fluid_blocks(sc.fluid, sc.particles.dx_m, sc.particles.rho0_kg_m3, sc.c_s, ph.gamma,
+                             ph.gravity_m_s2)["x"])
+        steps_box = [steps]
+    else:
+        sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+        steps_box = [0]
+        sim.stepper.end_hooks.append(lambda st: steps_box.__setitem__(0, steps_box[0] + 1))
+        n = sim.n_global
+        t0 = time.perf_counter()
+        out = measure(sim, sc)
+        wall = time.perf_counter() - t0
     import numba
-    return dict(spec, **out, particles=n, steps=steps[0], particle_steps=n * steps[0], wall_s=wall,
-                peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, ranks=1,
+    return dict(spec, **out, particles=n, steps=steps_box[0], particle_steps=n * steps_box[0], wall_s=wall,
+                peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, ranks=comm.size,
                 threads=numba.get_num_threads())
 
 
@@ -154,6 +208,13 @@ def ladders(names, quick):
                 or "neither"
             runs.append(dict(ladder="still_water options", case="still_water", res=r, filter=filt, reinit=reinit,
                              label=f"H/{r} {lab}"))
+    if "reach" in names:
+        for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30"), (0.06, "E30")):
+            if quick and dx < 0.07:
+                continue
+            runs.append(dict(ladder="reach dx, alpha = 0.01" if alpha == 0.01 else "reach dx, alpha by E30",
+                             case="reach", dx=dx, alpha=alpha, res=round(1 / dx, 6),
+                             label=f"dx = {dx} alpha {alpha}"))
     return runs
 
 
@@ -173,7 +234,7 @@ def order_of_convergence(rows):
     """Slope of log(error) against log(dx) over a dx ladder (None if < 3 runs)."""
     if len(rows) < 3:
         return None
-    dx = np.array([1.0 / r["res"] for r in rows])
+    dx = np.array([r.get("dx", 1.0 / r["res"]) for r in rows])
     err = np.array([r["error"] for r in rows])
     return float(np.polyfit(np.log(dx), np.log(err), 1)[0])
 
@@ -207,6 +268,8 @@ def markdown(rows):
         front = pareto(rs)
         for r in rs:
             other = (f"late {r['err_late']:.3f}, max {r['err_max']:.3f}" if r["case"] == "dam_break"
+                     else f"D_a {r['d_a']:.3f}, alpha {r['alpha_used']:.4g}, n {r['n_sim']:.4g} ({100 * r['n_err']:+.1f} %), "
+                          f"{r['ranks']} ranks" if r["case"] == "reach"
                      else f"v/sqrt(gH) {r['v_spurious']:.4f}")
             lines.append(f"| {name} | {r['label']} | {r['particles']} | {r['steps']} | {r['wall_s']:.1f} | "
                          f"{r['particle_steps']:.3g} | {r['peak_mb']:.0f} | {r['error']:.4f} | {other} | "
@@ -220,13 +283,17 @@ def markdown(rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
-                    choices=["dam_break", "still_water", "options"])
+                    choices=["dam_break", "still_water", "options", "reach"])
+    ap.add_argument("--ranks-reach", type=int, default=2, help="ranks for the reach runs (mpiexec -n N)")
     ap.add_argument("--out", default="runs/accuracy_cost", help="prefix of OUT.csv and OUT.png")
     ap.add_argument("--quick", action="store_true", help="fewer, coarser runs (a few minutes)")
     ap.add_argument("--one", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        print("RESULT " + json.dumps(run_one(json.loads(args.one))))
+        r = run_one(json.loads(args.one))
+        from decomposition.comm import world
+        if world().rank == 0:
+            print("RESULT " + json.dumps(r))
         return 0
     import numba
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
@@ -238,8 +305,10 @@ def main():
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     for spec in ladders(args.ladders, args.quick):
-        p = subprocess.run([sys.executable, __file__, "--one", json.dumps(spec)], capture_output=True, text=True,
-                           env=env)
+        cmd = [sys.executable, __file__, "--one", json.dumps(spec)]
+        if spec["case"] == "reach" and args.ranks_reach > 1:
+            cmd = ["mpiexec", "-n", str(args.ranks_reach), sys.executable, "-m", "mpi4py"] + cmd[1:]
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env)
         line = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")]
         if p.returncode or not line:
             print(f"run {spec['label']} failed (exit {p.returncode}):\n{p.stderr[-2000:]}", file=sys.stderr)

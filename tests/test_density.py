@@ -58,6 +58,27 @@ def test_hydrostatic_reset_gives_hydrostatic_pressure_below_the_lowest_surface()
     assert np.all(rho[~below] == 1003.0)                # the splash is left alone
 
 
+def test_column_volumes_give_the_offset_of_a_known_surface():
+    """columns.column_volumes: a column hydrostatic below eta* = 1.02 m, read
+    with the surface guess top + dx/2 = 1.00 m, gives back the offset
+    0.02 m in one Newton step (to 0.1 %: measured 0.019983), and V_h at the guess exceeds the
+    volume now (the guess is too low, densities too small)."""
+    dx, cs = 0.1, 0.3
+    y = np.r_[np.arange(0.05, 1.0, dx), [1.6, 1.7]]
+    order, start = sorted_cells(np.full(len(y), 0.15), y, np.arange(len(y)), cs, 1, 7)
+    y = y[order]
+    rho0, c_s, gamma, g = 1000.0, 30.0, 7.0, 9.81
+    b = rho0 * c_s ** 2 / gamma
+    mass = np.full(len(y), 10.0)
+    water = y < 1.2
+    rho = np.where(water, rho0 * (1 + rho0 * g * (1.02 - y) / b) ** (1 / gamma), 990.0)
+    top = np.array([y[water].max()])
+    v_now, v_h, dv = columns.column_volumes(y, rho, mass, start, 1, 7, top, top + dx / 2, rho0, b, gamma, g)
+    assert v_now[0] == pytest.approx((mass[water] / rho[water]).sum(), rel=1e-14)
+    assert v_h[0] > v_now[0] and dv[0] < 0
+    assert (v_now[0] - v_h[0]) / dv[0] == pytest.approx(0.02, rel=1e-3)
+
+
 def test_filter_and_reinit_in_a_run_keep_masses_and_hydrostatics():
     from conftest import CASES
     from mpisph.scene import load

@@ -57,6 +57,8 @@ BAD = [
     ("type", {"physics.alpha": "lots"}, "physics.alpha", "must be a number"),
     ("gravity", {"physics.gravity_m_s2": [0.0]}, "physics.gravity_m_s2", "list of 2"),
     ("start_gap", {"walls.start_gap_over_r0": 1.5}, "walls.start_gap_over_r0", "must lie in [0, 1]"),
+    ("level_weight", {"hydrostatic_reinit.level_weight": -0.1}, "hydrostatic_reinit.level_weight",
+     "must lie in [0, 1]"),
 ]
 
 

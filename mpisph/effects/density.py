@@ -5,6 +5,8 @@ the reordering by cell, every ``period_steps`` steps; cells and columns lie in
 one slab as a whole, so no halo is involved and the result does not depend on
 the decomposition.
 """
+import numpy as np
+
 from ..kernels import columns
 from .base import Effect
 
@@ -42,9 +44,32 @@ class DensityFilter(Effect):
 
 class HydrostaticReinit(Effect):
     """Per column of cells: density reset to hydrostatic below the column's
-    lowest free surface eta = (top of the connected water) + dx/2."""
+    lowest free surface (section 4).
+
+    The connected water of a column ends at its lowest surface particle (the
+    first vertical gap above ``gap_over_dx`` dx; a splash above it is another
+    surface).  The surface is eta = top + dx/2 + delta, with delta one
+    offset common to all columns.
+
+    Why the offset: with delta = 0 (the literal reading, ``level_weight =
+    0``) the reset ratchets down over many resets.  The SPH lattice holds its
+    spacing at a pressure a little above rho0 g (top + dx/2 - z); each reset
+    takes that margin away, the columns compact, the top sinks, the next
+    reset follows it (tests/stability/test_hard_still.py: 0.85 dx in 500
+    resets).  The margin is measured at each reset as the offset o for which
+    the hydrostatic densities would give the connected water of all columns
+    the volume sum m/rho it has now, and delta follows it as an exponential
+    average, delta <- (1 - w) delta + w o, w = ``level_weight``.  Why
+    averaged: o reads the mean compression times c_s^2 / g, so an acoustic
+    transient of 0.1 % swings it by ~c_s^2 / g * 1e-3 (8 cm at c_s = 28 m/s);
+    w = 1 (o itself) scattered the pressure under a splash between -3.5 and
+    2 times hydrostatic, while the margin the lattice needs is steady.  One
+    offset for all columns (a column's own o is as noisy as its acoustic
+    state).  The sums are exactly rounded (math.fsum over columns), so delta
+    is the same whatever the decomposition; it is kept in checkpoints."""
     name = "hydrostatic_reinit"
     writes = ("rho",)
+    state_same = ("offset",)
     state_summed = ("changed",)
 
     def __init__(self, scene):
@@ -57,6 +82,8 @@ class HydrostaticReinit(Effect):
         self.gamma = scene.physics.gamma
         self.b = self.rho0 * scene.c_s ** 2 / self.gamma
         self.g = abs(scene.physics.gravity_m_s2[1])
+        self.weight = c.level_weight
+        self.offset = 0.0                  # delta (m): the common surface offset
         self.changed = 0
 
     def surfaces(self, stepper):
@@ -69,5 +96,16 @@ class HydrostaticReinit(Effect):
         if stepper.step_count % self.every:
             return
         g, start, (_, _, _, _, top) = self.surfaces(stepper)
-        self.changed += columns.hydrostatic_reset(stepper.fluid.y, stepper.fluid.rho, start, g.nx, g.ny,
-                                                  top + self.half_dx, self.rho0, self.b, self.gamma, self.g)
+        f = stepper.fluid
+        eta = top + self.half_dx
+        if self.weight > 0.0:
+            v_now, v_h, dv = columns.column_volumes(f.y, f.rho, f.mass, start, g.nx, g.ny, top, eta,
+                                                    self.rho0, self.b, self.gamma, self.g)
+            tot = stepper.decomp.fsum_columns(np.stack([v_now, v_h, dv]))
+            # o: one Newton step on sum_c V_h(eta_c + o) = sum_c V_now (V_h is linear
+            # in eta to O(g dx / c_s^2))
+            o = (tot[0] - tot[1]) / tot[2] if tot[2] != 0.0 else 0.0
+            self.offset = (1.0 - self.weight) * self.offset + self.weight * o
+            eta = eta + self.offset
+        self.changed += columns.hydrostatic_reset(f.y, f.rho, start, g.nx, g.ny, eta,
+                                                  self.rho0, self.b, self.gamma, self.g)

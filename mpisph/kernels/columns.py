@@ -112,3 +112,35 @@ def hydrostatic_reset(y, rho, cell_start, ncols, ny, eta, rho0, b, gamma, g):
                 rho[i] = rho0 * (1.0 + rho0 * g * (e - y[i]) / b) ** inv
                 changed += 1
     return changed
+
+
+@jit
+def column_volumes(y, rho, mass, cell_start, ncols, ny, top, eta, rho0, b, gamma, g):
+    """Per column, over its connected water (the particles at or below
+    ``top``, the column's lowest surface particle): the volume sum m/rho
+    now, the one hydrostatic densities below ``eta`` would give,
+    rho_h = rho0 (1 + rho0 g (eta - y) / b)^(1/gamma) (E3 inverted; rho0
+    above eta), and its derivative with respect to eta.  Returns the three
+    arrays (zeros where a column holds no water)."""
+    v_now = np.zeros(ncols)
+    v_h = np.zeros(ncols)
+    dv = np.zeros(ncols)
+    inv = 1.0 / gamma
+    k = rho0 * g / (gamma * b)
+    for col in range(ncols):
+        t = top[col]
+        if not np.isfinite(t):
+            continue
+        e = eta[col]
+        for i in range(cell_start[col * ny], cell_start[(col + 1) * ny]):
+            if y[i] <= t:
+                v_now[col] += mass[i] / rho[i]
+                d = e - y[i]
+                if d > 0.0:
+                    r = rho0 * (1.0 + rho0 * g * d / b) ** inv
+                    v_h[col] += mass[i] / r
+                    # d(m/r)/d eta = -(m / r^2) dr/d eta,  dr/d eta = rho0 k (r/rho0)^(1-gamma)
+                    dv[col] -= mass[i] / (r * r) * rho0 * k * (r / rho0) ** (1.0 - gamma)
+                else:
+                    v_h[col] += mass[i] / rho0
+    return v_now, v_h, dv
