@@ -21,9 +21,10 @@ memory is its own):
 * ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
   long, 4 relaxation times, at dx = 0.1, 0.075, 0.06 m (D_a = 0.17, 0.13,
-  0.10) with the paper's alpha = 0.01, and at the two finer dx with alpha
-  from the similarity criterion E30 (C_alpha D_a / kappa = 1; no alpha >= 0
-  meets it at D_a > kappa / 2.5 = 0.16); error = |H_sim / H_paper - 1|
+  0.10) with the paper's alpha = 0.01, and at dx = 0.075 with alpha from
+  the similarity criterion E30 (C_alpha D_a / kappa = 1; no alpha >= 0
+  meets it at D_a > kappa / 2.5 = 0.16); a complete run of the same scene
+  in runs/accuracy_cost_reach/ is analysed again, not re-run; error = |H_sim / H_paper - 1|
   with H_sim the normal depth (E9) of the simulated n at the row's q, and
   n's error recorded.  These runs use 2 ranks x 1 thread (mpiexec), the
   others 1 x 1; the table says which.
@@ -137,12 +138,23 @@ def reach_scene(spec):
 
 def measure_reach(sim, sc, spec):
     """Runs through mpisph.calibrate.run_reach (its own Simulation, so that
-    it runs on while the reach is unsteady); ``sim`` is not used."""
+    it runs on while the reach is unsteady); ``sim`` is not used.  A run
+    folder that already holds a complete run of the same scene is analysed
+    again, not re-run (its wall time from run.json): the reach runs take
+    minutes to tens of minutes each."""
     from decomposition.comm import world
     from mpisph import calibration as cal
+    from mpisph.analysis import analyse
     from mpisph.calibrate import run_reach
     folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
-    wall, res, err = run_reach(spec.pop("scene_text"), folder, world(), None)
+    text = spec.pop("scene_text")
+    info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
+    if (info.get("status") == "complete" and (folder / "scene.toml").exists()
+            and (folder / "scene.toml").read_text() == text):
+        wall, res, err = float(info["wall_seconds"]), analyse(folder / "profiles.h5"), None
+        spec["reused"] = True
+    else:
+        wall, res, err = run_reach(text, folder, world(), None)
     if res is None:
         raise RuntimeError(f"reach {spec['label']}: {err}")
     h_sim = float(cal.normal_depth(REACH_ROW["q_m2s"], res["manning_n"], 0.01))
@@ -164,9 +176,8 @@ def run_one(spec):
     comm = world()
     if spec["case"] == "reach":
         # run_reach builds its own Simulation; count its steps from run.json
-        t0 = time.perf_counter()
         out = measure(None, sc, spec)
-        wall = time.perf_counter() - t0
+        wall = out["wall_in_reach_s"]          # the run loop's (and its extensions') time
         folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
         info = json.loads((folder / "run.json").read_text()) if comm.rank == 0 else {}
         steps = int(info.get("steps", 0))
@@ -209,7 +220,7 @@ def ladders(names, quick):
             runs.append(dict(ladder="still_water options", case="still_water", res=r, filter=filt, reinit=reinit,
                              label=f"H/{r} {lab}"))
     if "reach" in names:
-        for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30"), (0.06, "E30")):
+        for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
             if quick and dx < 0.07:
                 continue
             runs.append(dict(ladder="reach dx, alpha = 0.01" if alpha == 0.01 else "reach dx, alpha by E30",
