@@ -50,10 +50,19 @@ def first_bad(n, x, y, vx, vy, rho, rho_lo, rho_hi):
 
 
 def contributions(stepper, k):
-    """Each rate effect's (ax, ay) on owned particle k, evaluated on the
-    stepper's current stage context (the rate arrays are restored after)."""
+    """Each rate effect's (ax, ay) on owned particle k, evaluated for the
+    current positions (the rate arrays are restored after).
+
+    The particles are binned again first: the stage context's cell lists
+    belong to the last stage's positions, or to none before the first stage
+    (a failure found by the check at step 0), and the pair loops index
+    through them -- with stale or empty lists they read past their arrays
+    (a segfault, measured with a particle started behind the bed)."""
     f, ctx = stepper.fluid, stepper.ctx
     n = f.n_owned
+    if len(ctx.order) < f.n_total:
+        ctx.order = np.zeros(f.capacity, np.int64)
+    stepper.grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
     saved = [a[:n].copy() for a in (f.ax, f.ay, f.drho)]
     out = []
     for hook in stepper.rate_hooks:

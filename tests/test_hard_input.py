@@ -56,6 +56,31 @@ def test_blow_up_guard_stops_every_rank(tmp_path, what, subs, expect):
         assert 0 < h.attrs["t"] and h.attrs["step"] % 10 == 0
 
 
+def test_blow_up_found_at_the_start_is_diagnosed_not_crashed():
+    """A particle placed behind the bed (0.9 r0 below it, so the start's
+    clearing does not see it as too close): the guard's check at step 0 finds
+    it and its diagnosis evaluates every effect on it before any stage has
+    built cell lists.  That read past the pair loop's arrays (a bus error,
+    measured) until the diagnosis binned the particles itself; now BlowUp
+    names the particle and finite accelerations of every effect."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.guard import BlowUp
+    from mpisph.simulation import Simulation
+    sc = load(CASES / "still_water.toml")
+    comm = world()
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    f = sim.fluid
+    k = int(np.argmin(f.y[:f.n_owned] + 1e-3 * f.x[:f.n_owned]))
+    f.y[k] = -0.9 * sc.r0
+    with pytest.raises(BlowUp) as exc:
+        sim.run(max_steps=20, write=False)
+    msg = str(exc.value)
+    assert "blow-up at step 0" in msg and "particle beyond a wall" in msg and f"particle id {int(f.id[k])}" in msg
+    for name in ("pressure+artificial_viscosity", "gravity", "lennard_jones_walls"):
+        assert name + " (" in msg, msg
+    assert "nan" not in msg.split("acceleration by effect")[1], msg
+
+
 def test_time_step_floor_stops_a_run(tmp_path):
     out = tmp_path / "run"
     r = cli(["run", ROOT / "tests" / "hard" / "wall_hit.toml", "--out", out])
