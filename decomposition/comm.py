@@ -9,10 +9,9 @@ the wrap are shifted by the period.
 
 Messages: counts first, then one contiguous buffer per direction.
 """
+import math
 import sys
 import traceback
-
-import math
 
 import numpy as np
 from mpi4py import MPI

@@ -146,6 +146,8 @@ def measure_reach(sim, sc, spec):
     from mpisph import calibration as cal
     from mpisph.analysis import analyse
     from mpisph.calibrate import run_reach
+    from mpisph.geometry import fluid_blocks
+    comm = world()
     folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
     text = spec.pop("scene_text")
     info = json.loads((folder / "run.json").read_text()) if (folder / "run.json").exists() else {}
@@ -154,13 +156,18 @@ def measure_reach(sim, sc, spec):
         wall, res, err = float(info["wall_seconds"]), analyse(folder / "profiles.h5"), None
         spec["reused"] = True
     else:
-        wall, res, err = run_reach(text, folder, world(), None)
+        wall, res, err = run_reach(text, folder, comm, None)
     if res is None:
         raise RuntimeError(f"reach {spec['label']}: {err}")
+    # steps from run.json (written by rank 0, which alone reports)
+    steps = int(json.loads((folder / "run.json").read_text()).get("steps", 0)) if comm.rank == 0 else 0
+    ph = sc.physics
+    n = len(fluid_blocks(sc.fluid, sc.particles.dx_m, sc.particles.rho0_kg_m3, sc.c_s, ph.gamma,
+                         ph.gravity_m_s2)["x"])
     h_sim = float(cal.normal_depth(REACH_ROW["q_m2s"], res["manning_n"], 0.01))
     return dict(error=abs(h_sim / REACH_ROW["depth_m"] - 1), H_sim=h_sim, n_sim=res["manning_n"],
                 n_err=res["manning_n"] / REACH_ROW["manning_n"] - 1, d_a=spec["dx"] / REACH_ROW["depth_m"],
-                wall_in_reach_s=wall)
+                wall_in_reach_s=wall, steps=steps, particles=n)
 
 
 SCENES = {"dam_break": (dam_break_scene, measure_dam_break), "still_water": (still_water_scene, measure_still_water),
@@ -175,27 +182,20 @@ def run_one(spec):
     sc = build(spec)
     comm = world()
     if spec["case"] == "reach":
-        # run_reach builds its own Simulation; count its steps from run.json
+        # run_reach builds its own Simulation (and runs on while unsteady): its
+        # run loop's time, steps and particle count come back with the errors
         out = measure(None, sc, spec)
-        wall = out["wall_in_reach_s"]          # the run loop's (and its extensions') time
-        folder = ROOT / "runs" / "accuracy_cost_reach" / spec["label"].replace(" ", "_").replace("=", "")
-        info = json.loads((folder / "run.json").read_text()) if comm.rank == 0 else {}
-        steps = int(info.get("steps", 0))
-        from mpisph.geometry import fluid_blocks
-        ph = sc.physics
-        n = len(fluid_blocks(sc.fluid, sc.particles.dx_m, sc.particles.rho0_kg_m3, sc.c_s, ph.gamma,
-                             ph.gravity_m_s2)["x"])
-        steps_box = [steps]
+        wall = out.pop("wall_in_reach_s")
     else:
         sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
-        steps_box = [0]
-        sim.stepper.end_hooks.append(lambda st: steps_box.__setitem__(0, steps_box[0] + 1))
-        n = sim.n_global
+        steps = [0]
+        sim.stepper.end_hooks.append(lambda st: steps.__setitem__(0, steps[0] + 1))
         t0 = time.perf_counter()
         out = measure(sim, sc)
         wall = time.perf_counter() - t0
+        out.update(steps=steps[0], particles=sim.n_global)
     import numba
-    return dict(spec, **out, particles=n, steps=steps_box[0], particle_steps=n * steps_box[0], wall_s=wall,
+    return dict(spec, **out, particle_steps=out["particles"] * out["steps"], wall_s=wall,
                 peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, ranks=comm.size,
                 threads=numba.get_num_threads())
 
