@@ -22,7 +22,9 @@ grown (chunked, no compression: that would need collective I/O) when a
 restarted run goes on longer; ``resize`` is collective, so every rank does
 it inside the record's collective open.  The file is closed after
 every record, so a run that dies keeps every record written so far; the root
-attribute ``records`` says how many rows are valid.
+attribute ``records`` says how many rows are valid.  It is raised only after
+the row is flushed, so every counted row is complete; a run killed inside a
+write may leave the next row partly written and not counted.
 
 Vertical velocity profiles: at each x of ``profiles.vertical_x_m``, the
 particles within dx_bin/2 of x, in layers of one particle spacing from the
@@ -160,7 +162,6 @@ class ProfileRecorder:
             with h5py.File(self.path, "a", driver="mpio", comm=d.comm) as h:
                 if grow:
                     self._grow(h, self.n_rec)
-                h.attrs["records"] = r + 1
                 if d.rank == 0:
                     h["time"][r] = t
                     for i, (u, z) in enumerate(vrows):
@@ -171,15 +172,18 @@ class ProfileRecorder:
                     a, b = own[0], own[-1] + 1                 # a slab's stations are contiguous
                     for name, row in rows.items():
                         h[name][r, a:b] = row[a:b]
+                h.flush()                                      # the row is on disk before it is counted
+                h.attrs["records"] = r + 1
         elif d.rank == 0:
             with h5py.File(self.path, "a") as h:
                 if grow:
                     self._grow(h, self.n_rec)
-                h.attrs["records"] = r + 1
                 h["time"][r] = t
                 for name, row in rows.items():
                     h[name][r, :] = row
                 for i, (u, z) in enumerate(vrows):
                     h[f"vertical/{i}/u"][r, :] = u
                     h[f"vertical/{i}/z_mean"][r, :] = z
+                h.flush()
+                h.attrs["records"] = r + 1
         self.count += 1

@@ -85,5 +85,9 @@ def test_killed_run_keeps_its_records(tmp_path):
         k = int(h.attrs["records"])
         assert k >= n
         assert np.all(np.isfinite(h["time"][:k]))
-        assert np.all(np.isnan(h["time"][k:]))
+        last = h["depth"][k - 1]
+        assert np.isfinite(last).any()                                          # the last counted row is there
+        assert np.array_equal(np.isnan(h["discharge"][k - 1]), np.isnan(last))
+        # the kill may land inside the write of row k (written, flushed, not yet counted); none after it
+        assert np.all(np.isnan(h["time"][k + 1:]))
     assert '"status": "running"' in (tmp_path / "k" / "run.json").read_text()
