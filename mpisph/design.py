@@ -17,12 +17,17 @@ CALIBRATED = {"q": (1.0, 120.0), "d_a": (0.016, 0.28), "c_rough": (0.0005, 0.008
 SIMILARITY_OK = (0.7, 1.4)          # E30: how far from 1 before we warn
 KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md section 7)
 
-H_OVER_DX = 1.2
+# h/dx, the one model parameter the simulated Manning n is most sensitive to
+# (METHOD.md section 9): settled once against Table 1 (docs/table1.md), where
+# h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
+# the paper's n
+H_OVER_DX = 1.5
 CFL = 0.2
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 # particle-steps/s on one core of this machine, Gaussian kernel, fused pair loop:
-# 0.38-0.48 M measured on the 100 k channel (docs/performance.md); the lower figure
-RATE_1CORE = 0.38e6
+# 0.38-0.48 M measured on the 100 k channel at h = 1.2 dx (docs/performance.md);
+# the lower figure.  The pair count per particle grows as (h/dx)^2.
+RATE_1CORE = 0.38e6 * (1.2 / H_OVER_DX) ** 2
 SPEEDUP_2RANKS = 2.0
 
 

@@ -9,9 +9,10 @@ Each row (C_rough:q, as in cases/reference/table1_calibration.csv; for
 Table 2 alpha:C_rough:q) runs a streamwise-periodic reach with the row's
 C_rough and alpha (0.01 for Table 1), dx, and the same model parameters for
 every row (h/dx, d0, c_s rule: set once here, never per row), filled to the
-paper's depth H and started at q / H.  A periodic reach holds its volume, so
-its depth is imposed; what it measures is the friction law: the uniform
-velocity V_sim, hence n_sim = H^(2/3) S0^(1/2) / V_sim (E8).  The depth that
+paper's depth H (to a whole number of particle rows: the reach depth H_reach
+is within dx/2 of H) and started at q / H.  A periodic reach holds its
+volume, so its depth is imposed; what it measures is the friction law: the
+uniform velocity V_sim, hence n_sim = H_reach^(2/3) S0^(1/2) / V_sim (E8).  The depth that
 carries the row's q under that law, H_sim = (q n_sim / S0^(1/2))^(3/5), is
 compared with the paper's H (an error in n shows in H times 0.6).
 
@@ -116,7 +117,7 @@ def main(argv=None):
         else:
             n_sim = res["manning_n"]
             h_sim = float(cal.normal_depth(row["q_m2s"], n_sim, S0))
-            r.update(V_sim=res["velocity"], V_paper=row["q_m2s"] / row["depth_m"], n_sim=n_sim,
+            r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=row["q_m2s"] / row["depth_m"], n_sim=n_sim,
                      n_paper=row.get("manning_n", math.nan), H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
                      a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]))
@@ -133,7 +134,7 @@ def main(argv=None):
 
 def write_outputs(results, a):
     import numpy as np
-    keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_sim", "H_err", "V_paper", "V_sim", "n_paper",
+    keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim", "n_paper",
             "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
@@ -145,23 +146,24 @@ def write_outputs(results, a):
                if errs else f"{len(results)} rows, none analysed")
     print(f"[table1] {summary}")
     if a.md:
-        lines = ["| C_rough | q (m²/s) | α | D_a | H paper (m) | H sim (m) | H error | V sim (m/s) | n paper | n sim | "
-                 "n error | wall (s) |", "|" + "---|" * 12]
+        lines = ["| C_rough | q (m²/s) | α | D_a | H paper (m) | H reach (m) | H sim (m) | H error | V sim (m/s) | "
+                 "n paper | n sim | n error | a/v* paper | a/v* sim | wall (s) |", "|" + "---|" * 15]
         for r in results:
             if "error" in r:
                 lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
-                             f"— | — | — | — | — | {r['error'][:60]} | {r['wall_s']:.0f} |")
+                             f"— | — | — | — | — | — | — | — | {r['error'][:60]} | {r['wall_s']:.0f} |")
                 continue
             lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
-                         f"{r['H_sim']:.3f} | {100 * r['H_err']:+.1f} % | {r['V_sim']:.3f} | {r['n_paper']:.4g} | "
-                         f"{r['n_sim']:.4g} | {100 * r['n_err']:+.1f} % | {r['wall_s']:.0f} |")
+                         f"{r['H_reach']:.3f} | {r['H_sim']:.3f} | {100 * r['H_err']:+.1f} % | {r['V_sim']:.3f} | "
+                         f"{r['n_paper']:.4g} | {r['n_sim']:.4g} | {100 * r['n_err']:+.1f} % | "
+                         f"{r['a_over_u_star_paper']:.3g} | {r['a_over_u_star']:.3g} | {r['wall_s']:.0f} |")
         lines += ["", summary]
         Path(a.md).write_text("\n".join(lines) + "\n")
     if a.png:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4.5))
+        fig, ax = plt.subplots(figsize=(8.5, 4.5))
         paper = read_table(a.table)
         groups = sorted({r["c_rough"] for r in paper}) if a.table == 1 else sorted({r["alpha"] for r in paper})
         key = "c_rough" if a.table == 1 else "alpha"
@@ -177,7 +179,7 @@ def write_outputs(results, a):
                 ax.plot([r["d_a"] for r in sim], [r[ysim] for r in sim], "s", color=col, label=f"mpisph {gval:g}")
         ax.set_xlabel("D_a = dx / H")
         ax.set_ylabel("Manning n" if a.table == 1 else "a / v*")
-        ax.legend(fontsize=7, ncol=2)
+        ax.legend(fontsize=7, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         fig.tight_layout()
         fig.savefig(a.png, dpi=120)
 

@@ -1,0 +1,29 @@
+"""One row of the paper's Table 1 reproduced on 2 ranks by scripts/table1.py
+with the model parameters settled for all rows (h = 1.5 dx, d0 = 10, no
+filter; docs/table1.md).  The row C_rough = 0.006, q = 1 (paper H = 0.447 m,
+n = 0.0261) is the cheapest; with h = 1.2 dx the same reach gave n 16 % low
+and H 10.3 % shallow, so the test tells the two settings apart.  About a
+minute on 2 cores."""
+import csv
+
+import pytest
+
+from mpisph import design
+from conftest import REFERENCE, ROOT, mpirun
+
+
+def test_row_0006_q1_within_5_percent(tmp_path):
+    assert design.H_OVER_DX == 1.5                     # the setting this row was settled with
+    out = tmp_path / "t1"
+    r = mpirun(2, [ROOT / "scripts" / "table1.py", "--rows", "0.006:1", "--length", "8", "--out", out,
+                   "--csv", tmp_path / "t1.csv"], timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    with open(tmp_path / "t1.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert not row["error"], row["error"]              # the analysis found the reach steady
+    with open(REFERENCE / "table1_calibration.csv") as fh:
+        paper = next(p for p in csv.DictReader(fh) if float(p["c_rough"]) == 0.006 and float(p["q_m2s"]) == 1)
+    assert float(row["H_paper"]) == float(paper["depth_m"])
+    # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
+    assert abs(float(row["H_err"])) <= 0.05
+    assert float(row["n_sim"]) == pytest.approx(float(paper["manning_n"]), rel=0.08)
