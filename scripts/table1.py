@@ -14,7 +14,8 @@ is within dx/2 of H) and started at q / H.  A periodic reach holds its
 volume, so its depth is imposed; what it measures is the friction law: the
 uniform velocity V_sim, hence n_sim = H_reach^(2/3) S0^(1/2) / V_sim (E8).  The depth that
 carries the row's q under that law, H_sim = (q n_sim / S0^(1/2))^(3/5), is
-compared with the paper's H (an error in n shows in H times 0.6).
+compared with the paper's H (an error in n shows in H times 0.6).  Table 2
+gives no n: its "n paper" is H^(2/3) S0^(1/2) / (q / H).
 
 Writes a CSV and a Markdown table (H, V, n simulated against the paper, with
 relative errors, and the run cost), and a figure of n against D_a grouped by
@@ -118,7 +119,7 @@ def main(argv=None):
             n_sim = res["manning_n"]
             h_sim = float(cal.normal_depth(row["q_m2s"], n_sim, S0))
             r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=row["q_m2s"] / row["depth_m"], n_sim=n_sim,
-                     n_paper=row.get("manning_n", math.nan), H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
+                     n_paper=row.get("manning_n", float(cal.manning_n(row["depth_m"], row["q_m2s"] / row["depth_m"], S0))), H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
                      a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]))
             r["n_err"] = r["n_sim"] / r["n_paper"] - 1 if r["n_paper"] == r["n_paper"] else math.nan
