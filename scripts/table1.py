@@ -12,8 +12,8 @@ every row (h/dx, d0, c_s rule: set once here, never per row), filled to the
 paper's depth H (to a whole number of particle rows: the reach depth H_reach
 is within dx/2 of H) and started at q / H.  A periodic reach holds its
 volume, so its depth is imposed; what it measures is the friction law: the
-uniform velocity V_sim, hence n_sim = H_reach^(2/3) S0^(1/2) / V_sim (E8).  The depth that
-carries the row's q under that law, H_sim = (q n_sim / S0^(1/2))^(3/5), is
+uniform velocity V_sim, hence n_sim = H_reach^(2/3) S0^(1/2) / V_sim (E8).
+The depth that carries the row's q under that law, H_sim = (q n_sim / S0^(1/2))^(3/5), is
 compared with the paper's H (an error in n shows in H times 0.6).  Table 2
 gives no n: its "n paper" is H^(2/3) S0^(1/2) / (q / H).
 
@@ -118,11 +118,12 @@ def main(argv=None):
         else:
             n_sim = res["manning_n"]
             h_sim = float(cal.normal_depth(row["q_m2s"], n_sim, S0))
-            r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=row["q_m2s"] / row["depth_m"], n_sim=n_sim,
-                     n_paper=row.get("manning_n", float(cal.manning_n(row["depth_m"], row["q_m2s"] / row["depth_m"], S0))), H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
+            v_paper = row["q_m2s"] / row["depth_m"]
+            n_paper = row["manning_n"] if "manning_n" in row else float(cal.manning_n(row["depth_m"], v_paper, S0))
+            r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=v_paper, n_sim=n_sim, n_paper=n_paper,
+                     n_err=n_sim / n_paper - 1, H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
                      a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]))
-            r["n_err"] = r["n_sim"] / r["n_paper"] - 1 if r["n_paper"] == r["n_paper"] else math.nan
         results.append(r)
         if comm.rank == 0:
             msg = r.get("error") or (f"H_sim {r['H_sim']:.4g} m vs {r['H_paper']:.4g} ({100 * r['H_err']:+.1f} %), "
@@ -135,8 +136,8 @@ def main(argv=None):
 
 def write_outputs(results, a):
     import numpy as np
-    keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim", "n_paper",
-            "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
+    keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim",
+            "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, keys, extrasaction="ignore")
