@@ -11,6 +11,7 @@ Messages: counts first, then one contiguous buffer per direction.
 """
 import math
 import sys
+import time
 import traceback
 
 import numpy as np
@@ -21,6 +22,13 @@ from . import slabs
 
 def world():
     return MPI.COMM_WORLD
+
+
+# seconds between writing the error and MPI_Abort: the launcher's proxies
+# forward each rank's stderr asynchronously, and an abort from the rank that
+# failed first tore down the others' (and its own) unforwarded message once
+# in CI (test_restart: the crash message missing from stderr)
+ABORT_GRACE_S = 0.5
 
 
 def abort_on_error(func, *args, comm=None, **kw):
@@ -38,12 +46,14 @@ def abort_on_error(func, *args, comm=None, **kw):
             raise
         sys.stderr.write(f"[rank {comm.rank}] exiting with code {exc.code}\n")
         sys.stderr.flush()
+        time.sleep(ABORT_GRACE_S)
         comm.Abort(exc.code if isinstance(exc.code, int) else 1)
     except BaseException:
         if comm.size == 1:
             raise
         sys.stderr.write(f"[rank {comm.rank}] error, stopping all ranks:\n{traceback.format_exc()}")
         sys.stderr.flush()
+        time.sleep(ABORT_GRACE_S)
         comm.Abort(1)
 
 
