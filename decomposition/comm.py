@@ -10,6 +10,7 @@ the wrap are shifted by the period.
 Messages: counts first, then one contiguous buffer per direction.
 """
 import math
+import os
 import sys
 import time
 import traceback
@@ -22,6 +23,44 @@ from . import slabs
 
 def world():
     return MPI.COMM_WORLD
+
+
+WAIT_ENV = "MPISPH_MPI_WAIT"
+WAIT_MODES = ("auto", "spin", "yield")
+
+
+def wait_setting():
+    """The ``MPISPH_MPI_WAIT`` setting; DecompositionError names a bad value."""
+    mode = os.environ.get(WAIT_ENV, "auto").strip().lower() or "auto"
+    if mode not in WAIT_MODES:
+        raise slabs.DecompositionError(f"environment variable {WAIT_ENV}={os.environ[WAIT_ENV]!r}: "
+                                       f"allowed values are {', '.join(WAIT_MODES)}")
+    return mode
+
+
+def wait_mode(comm):
+    """How the ranks of ``comm`` wait for messages: ``"spin"`` or ``"yield"``.
+
+    MPICH polls while it waits, and the ch4 device that Debian's MPICH is
+    built with has no setting that makes a single-threaded rank give up its
+    core (``MPIR_CVAR_POLLS_BEFORE_YIELD`` is read by the ch3 device only;
+    docs/performance.md has the measurements).  With more ranks on a node
+    than cores, a rank that spins takes the core that the rank it waits for
+    needs, and every exchange waits for a time slice.  In ``"yield"`` mode
+    the decomposition's messages and reductions are nonblocking requests,
+    completed by testing and calling ``sched_yield`` between tests.
+
+    ``MPISPH_MPI_WAIT`` = ``auto`` (default: yield when a node runs more
+    ranks than the cores this process may use), ``spin`` or ``yield``.
+    Collective over ``comm``; every rank gets the same answer.
+    """
+    mode = wait_setting()
+    if mode == "auto":
+        local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+        crowded = local.size > len(os.sched_getaffinity(0))
+        local.Free()
+        mode = "yield" if comm.allreduce(crowded, op=MPI.LOR) else "spin"
+    return mode
 
 
 # seconds between writing the error and MPI_Abort: the launcher's proxies
@@ -57,6 +96,10 @@ def abort_on_error(func, *args, comm=None, **kw):
         comm.Abort(1)
 
 
+# message tags by direction of travel (+1: the buffer after the count)
+TO_RIGHT, TO_LEFT = 20, 30
+
+
 class SlabDecomposition:
     """Slabs of whole cell columns of the global grid.
 
@@ -73,6 +116,7 @@ class SlabDecomposition:
     def __init__(self, comm, x0, cell_size, ncols, halo_width, periodic=False):
         self.comm = comm
         self.rank, self.size = comm.rank, comm.size
+        self.yielding = comm.size > 1 and wait_mode(comm) == "yield"
         self.x0, self.cs, self.ncols = float(x0), float(cell_size), int(ncols)
         self.width = float(halo_width)
         self.periodic = bool(periodic)
@@ -115,10 +159,7 @@ class SlabDecomposition:
     def column_counts(self, x):
         """Global per-column particle count (allreduce of the local histograms)."""
         cols = np.clip(slabs.columns(x, self.x0, self.cs), 0, self.ncols - 1)
-        local = np.bincount(cols, minlength=self.ncols).astype(np.float64)
-        out = np.empty_like(local)
-        self.comm.Allreduce(local, out, op=MPI.SUM)
-        return out
+        return self._reduce(np.bincount(cols, minlength=self.ncols), MPI.SUM)
 
     def owns(self, x):
         """Mask of positions inside this slab (ends clamped to the first/last slab)."""
@@ -131,26 +172,44 @@ class SlabDecomposition:
             np.subtract(x, self.period * np.floor((x - self.x0) / self.period), out=x)
 
     # --------------------------------------------------------------- exchange
+    def _wait(self, requests):
+        """Complete ``requests``; in yield mode give up the core between tests."""
+        if not self.yielding:
+            MPI.Request.Waitall(requests)
+            return
+        while not MPI.Request.Testall(requests):
+            os.sched_yield()
+
+    def _settle(self):
+        """Before a blocking collective in yield mode: wait, yielding, until
+        every rank has arrived, so that the collective finds them all."""
+        if self.yielding:
+            self._wait([self.comm.Ibarrier()])
+
     def _exchange(self, sendbuf_left, sendbuf_right, ncol, dtype=np.float64):
         """Send to both neighbours, receive from both: counts, then buffers.
 
+        Nonblocking sends and receives with one tag per direction of travel
+        (on one or two periodic ranks both neighbours are the same rank).
         Returns (from_left, from_right) as (k, ncol) arrays.
         """
         comm = self.comm
-        out = []
-        for buf, dest, src in ((sendbuf_right, self.right, self.left),
-                               (sendbuf_left, self.left, self.right)):
-            buf = np.ascontiguousarray(buf, dtype)
-            cnt = np.array([buf.shape[0]], np.int64)
-            rcnt = np.zeros(1, np.int64)
-            comm.Sendrecv(cnt, dest=dest, sendtag=11, recvbuf=rcnt, source=src, recvtag=11)
-            rbuf = np.empty((int(rcnt[0]), ncol), dtype)
-            comm.Sendrecv(buf, dest=dest, sendtag=12, recvbuf=rbuf, source=src, recvtag=12)
-            if dest != MPI.PROC_NULL:
-                self.bytes_sent += buf.nbytes + cnt.nbytes
-            out.append(rbuf)
-        from_left, from_right = out[0], out[1]
-        return from_left, from_right
+        sends = [np.ascontiguousarray(b, dtype) for b in (sendbuf_left, sendbuf_right)]
+        counts = [np.array([b.shape[0]], np.int64) for b in sends]
+        rcounts = [np.zeros(1, np.int64), np.zeros(1, np.int64)]
+        # (neighbour, tag of what we send it, tag of what it sends us)
+        peers = ((self.left, TO_LEFT, TO_RIGHT), (self.right, TO_RIGHT, TO_LEFT))
+        reqs = [comm.Irecv(rcounts[k], source=p, tag=t_in) for k, (p, _, t_in) in enumerate(peers)]
+        reqs += [comm.Isend(counts[k], dest=p, tag=t_out) for k, (p, t_out, _) in enumerate(peers)]
+        self._wait(reqs)
+        out = [np.empty((int(rcounts[k][0]), ncol), dtype) for k in range(2)]
+        reqs = [comm.Irecv(out[k], source=p, tag=t_in + 1) for k, (p, _, t_in) in enumerate(peers)]
+        reqs += [comm.Isend(sends[k], dest=p, tag=t_out + 1) for k, (p, t_out, _) in enumerate(peers)]
+        self._wait(reqs)
+        for k, (p, _, _) in enumerate(peers):
+            if p != MPI.PROC_NULL:
+                self.bytes_sent += sends[k].nbytes + counts[k].nbytes
+        return out[0], out[1]
 
     def migrate(self, fluid, state_fields):
         """Send owned particles that left the slab to their new owner.
@@ -205,6 +264,7 @@ class SlabDecomposition:
         for r in range(self.size):
             idx = np.flatnonzero(owner == r)
             out.append((slabs.pack(arrays, idx), fluid.id[idx].copy()))
+        self._settle()
         got = self.comm.alltoall(out)     # packed copies: the arrays can be refilled
         fluid.n_owned = fluid.n_total = 0
         for buf, ids in got:
@@ -212,8 +272,14 @@ class SlabDecomposition:
                 fluid.append_owned([buf[:, c] for c in range(buf.shape[1])], ids)
 
     def loads(self, value):
-        """Every rank's load (particle count or step time), on every rank."""
-        return np.array(self.comm.allgather(float(value)))
+        """Every rank's value of a number (a load: particle count, step time), on every rank."""
+        a = np.array([float(value)])
+        out = np.empty(self.size)
+        if self.yielding:
+            self._wait([self.comm.Iallgather(a, out)])
+        else:
+            self.comm.Allgather(a, out)
+        return out
 
     def _is_left(self, owner):
         """Whether the new owner lies to the left (the short way round if periodic)."""
@@ -289,17 +355,24 @@ class SlabDecomposition:
         return from_parts(cat("x"), cat("y"), cat("nx"), cat("ny"), cat("id"))
 
     # ------------------------------------------------------------- reductions
+    def _reduce(self, values, op):
+        """Allreduce of float64 values, elementwise (yielding in yield mode)."""
+        a = np.ascontiguousarray(values, np.float64)
+        out = np.empty_like(a)
+        if self.yielding:
+            self._wait([self.comm.Iallreduce(a, out, op=op)])
+        else:
+            self.comm.Allreduce(a, out, op=op)
+        return out
+
     def min(self, value):
-        return self.comm.allreduce(float(value), op=MPI.MIN)
+        return float(self._reduce([value], MPI.MIN)[0])
 
     def max(self, value):
-        return self.comm.allreduce(float(value), op=MPI.MAX)
+        return float(self._reduce([value], MPI.MAX)[0])
 
     def sum(self, values):
-        a = np.asarray(values, np.float64)
-        out = np.empty_like(a)
-        self.comm.Allreduce(a, out, op=MPI.SUM)
-        return out
+        return self._reduce(values, MPI.SUM)
 
     def fsum_columns(self, rows):
         """Exactly rounded sums (math.fsum) of each row of ``rows`` (k x ncols,
@@ -308,35 +381,35 @@ class SlabDecomposition:
         lies in one slab and fsum does not depend on the order."""
         rows = np.asarray(rows, np.float64)
         keep = rows[:, np.any(rows != 0.0, axis=0)]
+        self._settle()
         parts = self.comm.allgather(keep)
         return np.array([math.fsum(v for p in parts for v in p[k]) for k in range(rows.shape[0])])
 
     def max_array(self, values):
-        a = np.ascontiguousarray(values, np.float64)
-        out = np.empty_like(a)
-        self.comm.Allreduce(a, out, op=MPI.MAX)
-        return out
+        return self._reduce(values, MPI.MAX)
 
     def bcast(self, value):
         """Rank 0's value on every rank."""
+        self._settle()
         return self.comm.bcast(value, root=0)
 
     def all_true(self, flag):
-        return self.comm.allreduce(bool(flag), op=MPI.LAND)
+        return self.min(1.0 if flag else 0.0) > 0.0
 
     def offsets(self, n_local):
         """(offset of this rank's rows, total rows) for a global array."""
-        n = int(n_local)
-        off = self.comm.exscan(n) or 0
-        return (0 if self.rank == 0 else off), self.comm.allreduce(n)
+        counts = self.loads(int(n_local)).astype(np.int64)
+        return int(counts[:self.rank].sum()), int(counts.sum())
 
     def gather(self, obj):
         """Python objects from every rank, in rank order, on rank 0 (None elsewhere)."""
+        self._settle()
         return self.comm.gather(obj, root=0)
 
     def gatherv(self, a):
         """Rows of a from every rank, concatenated in rank order, on rank 0 (None elsewhere)."""
         a = np.ascontiguousarray(a)
+        self._settle()
         counts = self.comm.gather(a.shape[0], root=0)
         if self.rank == 0:
             out = np.empty((sum(counts),) + a.shape[1:], a.dtype)
@@ -347,4 +420,7 @@ class SlabDecomposition:
         return None
 
     def barrier(self):
-        self.comm.Barrier()
+        if self.yielding:
+            self._settle()          # the yielding Ibarrier is the barrier
+        else:
+            self.comm.Barrier()

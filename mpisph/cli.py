@@ -183,11 +183,16 @@ def calibrate(args):
 def run(scene, args):
     import signal
 
-    from decomposition.comm import SlabDecomposition, abort_on_error, world
+    from decomposition.comm import SlabDecomposition, abort_on_error, wait_setting, world
+    from decomposition.slabs import DecompositionError
     from . import checkpoint, output
     from .simulation import Simulation
 
     comm = world()
+    try:
+        wait_setting()                 # the same environment on every rank, so the same verdict
+    except DecompositionError as exc:
+        return _fail(str(exc)) if comm.rank == 0 else 2
     for name in ("checkpoint_every", "checkpoint_wall", "checkpoint_steps", "stop_after_steps"):
         v = getattr(args, name)
         if v is not None and not v >= (1 if name in ("checkpoint_steps", "stop_after_steps") else 0):
@@ -211,7 +216,6 @@ def run(scene, args):
         return _fail(err) if comm.rank == 0 else 2
 
     def go():
-        from decomposition.slabs import DecompositionError
         factory = lambda *a: SlabDecomposition(comm, *a)
         try:
             sim = Simulation(scene, factory, folder)

@@ -65,3 +65,17 @@ def test_rebalance_hysteresis():
     w1[3] = 100
     e = slabs.balanced_edges(w1, 2)
     assert not slabs.should_rebalance(w1, e, slabs.balanced_edges(w1, 2, min_cols=2), 1.2)
+
+
+@pytest.mark.parametrize("value,mode", [("", "auto"), ("auto", "auto"), ("Spin", "spin"), (" yield ", "yield")])
+def test_wait_setting_reads_the_environment(monkeypatch, value, mode):
+    from decomposition.comm import WAIT_ENV, wait_setting
+    monkeypatch.setenv(WAIT_ENV, value)
+    assert wait_setting() == mode
+
+
+def test_wait_setting_names_a_bad_value(monkeypatch):
+    from decomposition.comm import WAIT_ENV, wait_setting
+    monkeypatch.setenv(WAIT_ENV, "sleep")
+    with pytest.raises(slabs.DecompositionError, match="MPISPH_MPI_WAIT='sleep'.*auto, spin, yield"):
+        wait_setting()

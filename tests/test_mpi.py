@@ -1,4 +1,5 @@
 """Tier 3: 2-rank runs under mpiexec equal the 1-rank run, particle by particle."""
+import os
 import time
 
 import numpy as np
@@ -23,33 +24,50 @@ def assert_same(a, b):
         assert np.array_equal(a[k], b[k]), (k, np.abs(a[k] - b[k]).max())
 
 
+RANKS = (2, 3, 4)
+
+
 @pytest.fixture(scope="module")
 def dam(tmp_path_factory):
+    """The dam break on 1 rank, and on 2, 3 and 4 ranks from skewed bounds
+    (rank 0 the thinnest slab allowed) with rebalancing every 20 steps.  3 and
+    4 ranks oversubscribe the 2 cores of CI: the decomposition then waits by
+    yielding (decomposition.comm.wait_mode)."""
     tmp = tmp_path_factory.mktemp("dam")
-    one = state(tmp, 1, CASES / "dam_break.toml", 600, *DAM)
-    two = state(tmp, 2, CASES / "dam_break.toml", 600, *DAM, "rebalance_every=20", "skew=1")
-    return one, two
+    runs = {1: state(tmp, 1, CASES / "dam_break.toml", 600, *DAM)}
+    for n in RANKS:
+        runs[n] = state(tmp, n, CASES / "dam_break.toml", 600, *DAM, "rebalance_every=20", "skew=1")
+    return runs
 
 
-def test_dam_break_two_ranks_equal_one_rank_bitwise(dam):
-    one, two = dam
-    assert_same(one, two)
+@pytest.mark.parametrize("n", RANKS)
+def test_dam_break_n_ranks_equal_one_rank_bitwise(dam, n):
+    assert_same(dam[1], dam[n])
 
 
-def test_migration_and_rebalancing_happened(dam):
-    _, two = dam
-    n = two["n_owned"]
-    assert len(np.unique(n[:, 0])) > 1, "no particle migrated"
-    assert int(two["rebalances"]) >= 1
-    assert len(np.unique(two["edges"], axis=0)) > 1, "bounds never moved"
+@pytest.mark.parametrize("n", RANKS)
+def test_migration_and_rebalancing_happened(dam, n):
+    many = dam[n]
+    counts = many["n_owned"]
+    assert len(np.unique(counts[:, 0])) > 1, "no particle migrated"
+    assert int(many["rebalances"]) >= 1
+    assert len(np.unique(many["edges"], axis=0)) > 1, "bounds never moved"
+    # every slab, interior ones included, held particles at some time
+    assert np.all(counts.max(axis=0) > 0)
 
 
-def test_ids_count_mass_conserved(dam):
-    one, two = dam
-    assert np.array_equal(two["id"], np.arange(len(two["id"])))      # none lost, none twice
-    assert np.all(two["n_owned"].sum(axis=1) == len(one["id"]))
-    assert two["mass_total"] == pytest.approx(one["mass"].sum(), rel=1e-14)
-    assert bool(two["halo_ok"])
+@pytest.mark.parametrize("n", RANKS)
+def test_ranks_yield_when_they_outnumber_the_cores(dam, n):
+    assert bool(dam[n]["yielding"]) == (n > len(os.sched_getaffinity(0)))
+
+
+@pytest.mark.parametrize("n", RANKS)
+def test_ids_count_mass_conserved(dam, n):
+    one, many = dam[1], dam[n]
+    assert np.array_equal(many["id"], np.arange(len(many["id"])))      # none lost, none twice
+    assert np.all(many["n_owned"].sum(axis=1) == len(one["id"]))
+    assert many["mass_total"] == pytest.approx(one["mass"].sum(), rel=1e-14)
+    assert bool(many["halo_ok"])
 
 
 def test_periodic_channel_two_ranks_equal_one_rank(tmp_path):

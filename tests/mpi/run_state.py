@@ -66,14 +66,14 @@ def main():
         sim.maybe_rebalance()
         dts.append(sim.stepper.dt)
         edges.append(tuple(sim.decomp.edges))
-        n_owned.append(comm.allgather(sim.fluid.n_owned))
+        n_owned.append(sim.decomp.loads(sim.fluid.n_owned))
     halo_ok = d.all_true(halo_ok)
     state = sim.gather_state()
     diag = sim.diagnostics()
     if comm.rank == 0:
         np.savez(out, dts=np.array(dts), t=sim.stepper.t, edges=np.array(edges), n_owned=np.array(n_owned),
                  mass_total=diag["mass"], ke=diag["ke"], halo_ok=halo_ok, x_init=x_init,
-                 rebalances=sim.rebalances, **state)
+                 rebalances=sim.rebalances, yielding=sim.decomp.yielding, **state)
 
 
 abort_on_error(main)
