@@ -1,7 +1,14 @@
-"""Shared helpers: run scenes in-process (one rank) or under mpiexec."""
+"""Shared helpers: run scenes in-process (one rank) or under mpiexec.
+
+Every subprocess a test starts runs under a time limit, and its duration is
+recorded against that limit: the end of the run lists the tightest margins
+(limit / duration), so that a CI log shows how much slower a machine could
+be before a test times out (the aim: every limit >= 4x the duration).
+"""
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -10,6 +17,37 @@ ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
 REFERENCE = CASES / "reference"
 PY = sys.executable
+MARGIN_GOAL = 4.0
+_margins = []          # (test, what, seconds, limit)
+
+
+def record_margin(what, seconds, limit):
+    """Note that a subprocess of the running test took ``seconds`` under a ``limit``."""
+    test = os.environ.get("PYTEST_CURRENT_TEST", "?").rsplit(" ", 1)[0]
+    _margins.append((test, what, float(seconds), float(limit)))
+
+
+def timed_run(cmd, limit, what, backstop=0, **kw):
+    """subprocess.run(cmd, capture_output=True, text=True) killed after
+    ``limit + backstop`` seconds; its duration is recorded against ``limit``."""
+    t0 = time.perf_counter()
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=limit + backstop, **kw)
+    finally:
+        record_margin(what, time.perf_counter() - t0, limit)
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _margins:
+        return
+    tr = terminalreporter
+    rows = sorted(_margins, key=lambda r: r[3] / max(r[2], 1e-9))
+    tight = [r for r in rows if r[3] < MARGIN_GOAL * r[2]]
+    tr.section("subprocess time limits (tightest first)")
+    tr.write_line(f"{len(rows)} subprocesses, {sum(r[2] for r in rows):.0f} s in all; "
+                  f"{len(tight)} with a limit under {MARGIN_GOAL:g}x their duration")
+    for test, what, sec, limit in rows[:10]:
+        tr.write_line(f"  {limit / max(sec, 1e-9):7.1f}x  {sec:7.1f} s of {limit:5.0f} s  {test}  ({what})")
 
 
 def run_scene(scene, t_end=None, max_steps=None, folder=None):
@@ -30,8 +68,10 @@ def mpirun(nranks, args, timeout=240, env=None):
     if env:
         e.update(env)
     cmd = ["mpiexec", "-n", str(nranks), PY, "-m", "mpi4py"] + [str(a) for a in args]
+    what = f"mpiexec -n {nranks} " + " ".join(Path(str(a)).name for a in args[:3])
     try:
-        return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout + 30, env=e, cwd=ROOT)
+        # MPIEXEC_TIMEOUT ends a hung job; 30 s later the subprocess limit is the backstop
+        return timed_run(cmd, timeout, what, backstop=30, env=e, cwd=ROOT)
     except subprocess.TimeoutExpired as exc:
         pytest.fail(f"mpiexec hung: {' '.join(cmd)}\n{exc.stdout}\n{exc.stderr}")
 
@@ -39,5 +79,5 @@ def mpirun(nranks, args, timeout=240, env=None):
 def cli(args, timeout=120, cwd=None):
     """``python -m mpisph ARGS`` (one rank) as a subprocess."""
     e = dict(os.environ, NUMBA_NUM_THREADS="1")
-    return subprocess.run([PY, "-m", "mpisph"] + [str(a) for a in args], capture_output=True, text=True,
-                          timeout=timeout, env=e, cwd=cwd or ROOT)
+    return timed_run([PY, "-m", "mpisph"] + [str(a) for a in args], timeout, f"mpisph {args[0]}",
+                     env=e, cwd=cwd or ROOT)

@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import ROOT, mpirun
+from conftest import ROOT, mpirun, record_margin
 
 SCENE = ROOT / "tests" / "channel_tiny.toml"
 NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude")
@@ -69,7 +69,8 @@ def test_killed_run_keeps_its_records(tmp_path):
                              "--out", tmp_path / "k"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, start_new_session=True)
     path = tmp_path / "k" / "profiles.h5"
-    deadline = time.time() + 120
+    t0 = time.time()
+    deadline = t0 + 120
     n = 0
     while time.time() < deadline and n < 3:
         time.sleep(0.5)
@@ -78,6 +79,7 @@ def test_killed_run_keeps_its_records(tmp_path):
                 n = int(h.attrs["records"])
         except (OSError, KeyError):
             pass
+    record_margin("mpiexec -n 2 mpisph run, until 3 records", time.time() - t0, 120)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     assert n >= 3, "the run wrote fewer than 3 records in 120 s"

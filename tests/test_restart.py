@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mpisph import checkpoint
-from conftest import PY, ROOT, cli, mpirun
+from conftest import PY, ROOT, cli, mpirun, record_margin
 
 SCENE = ROOT / "tests" / "restart" / "channel_restart.toml"
 STOP = 300          # of 1082 steps
@@ -110,9 +110,12 @@ def test_sigterm_leaves_a_valid_checkpoint(tmp_path):
     t0 = time.time()
     while not (out / "profiles.h5").exists() and time.time() - t0 < 60:
         time.sleep(0.2)
+    record_margin("mpisph run, until its first profile record", time.time() - t0, 60)
     time.sleep(2.0)
     p.send_signal(signal.SIGTERM)
+    t1 = time.time()
     stdout, stderr = p.communicate(timeout=120)
+    record_margin("mpisph run, from SIGTERM to its exit", time.time() - t1, 120)
     assert p.returncode == 143, stderr
     marker = json.loads((out / "run.json").read_text())
     assert marker["status"] == "interrupted"

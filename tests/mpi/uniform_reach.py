@@ -1,46 +1,86 @@
 """Run a periodic reach under mpiexec; rank 0 writes its time series as JSON.
 
-    mpiexec -n 2 python -m mpi4py tests/mpi/uniform_reach.py SCENE OUT.json [EVERY_S [END_S]]
+    mpiexec -n 2 python -m mpi4py tests/mpi/uniform_reach.py SCENE OUT.json
+        [--every 0.5] [--end T] [--restart CHECKPOINT.h5] [--save-checkpoint DIR]
 
-Each row holds the time, the mean velocity V, the streamwise momentum P, the
-mean depth H (volume / length) and the friction and wall impulses, all summed
-over the ranks (tests/test_uniform_flow.py).
+Row 0 is the starting state (t = 0, or the checkpoint's time); each later row,
+every ``--every`` simulated seconds, holds the time, the mean velocity V, the
+streamwise momentum P, the mean depth H (volume / length) and the friction
+and wall impulses since t = 0, all summed over the ranks
+(tests/test_uniform_flow.py).  ``--restart`` continues from a checkpoint of
+the same scene (one that differs in anything but the end time, output and
+checkpoint settings is refused); ``--save-checkpoint`` writes one at the end.
+
+The spun-up state the CI test starts from (tests/data/README.md) is made by
+
+    mpiexec -n 2 python -m mpi4py tests/mpi/uniform_reach.py cases/uniform_reach_tiny.toml \\
+        runs/reach_spinup.json --end 120 --save-checkpoint runs/reach_spinup
 """
+import argparse
 import json
-import sys
+import os
 
-from decomposition.comm import SlabDecomposition, world
+from decomposition.comm import SlabDecomposition, abort_on_error, world
+from mpisph import checkpoint
 from mpisph.scene import load
 from mpisph.simulation import Simulation
 
 
-def main(scene_path, out, every=0.5, end=None):
-    sc = load(scene_path)
-    if end is not None:
-        sc.time.end_s = end
-    comm = world()
+def start(args, sc, comm):
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
-    f = sim.fluid
+    if args.restart:
+        _, resolved, _ = checkpoint.read(args.restart)
+        diff = checkpoint.incompatible(resolved, sc)
+        if diff:
+            raise SystemExit(f"{args.restart} is from another scene than {args.scene} ({diff[:4]}...): "
+                             f"make it again with the command in tests/mpi/uniform_reach.py")
+        sim.restore(args.restart)
+    return sim
+
+
+def main(args):
+    sc = load(args.scene)
+    if args.end is not None:
+        sc.time.end_s = args.end
+    comm = world()
+    sim = start(args, sc, comm)
+    f, d = sim.fluid, sim.decomp
     length = sc.domain.x_max_m - sc.domain.x_min_m
 
-    def sums():
+    def row():
         n = f.n_owned
         m = f.mass[:n]
-        return [comm.allreduce(float(v)) for v in (m.sum(), (m * f.vx[:n]).sum(), (m / f.rho[:n]).sum())]
-
-    mass, p0, _ = sums()
-    rows, t = [], 0.0
-    while t < sc.time.end_s - 1e-9:
-        t = min(sc.time.end_s, t + every)
-        sim.run(t_end=t, write=False)
+        mass, p, vol = d.sum([m.sum(), (m * f.vx[:n]).sum(), (m / f.rho[:n]).sum()])
         c = sim.counters()
-        _, p, vol = sums()
-        rows.append(dict(t=sim.stepper.t, V=p / mass, P=p, H=vol / length, I_fric=c["friction_impulse_x_N_s_m"],
-                         I_wall=c["wall_impulse_x_N_s_m"], n_fric=c["friction_particles"]))
+        return mass, dict(t=sim.stepper.t, V=p / mass, P=p, H=vol / length, I_fric=c["friction_impulse_x_N_s_m"],
+                          I_wall=c["wall_impulse_x_N_s_m"], n_fric=c["friction_particles"])
+
+    mass, first = row()
+    rows, t = [first], sim.stepper.t
+    while t < sc.time.end_s - 1e-9:
+        t = min(sc.time.end_s, t + args.every)
+        sim.run(t_end=t, write=False)
+        rows.append(row()[1])
+    if args.save_checkpoint:
+        if comm.rank == 0:
+            os.makedirs(args.save_checkpoint, exist_ok=True)
+        d.barrier()
+        checkpoint.write(sim, args.save_checkpoint)
     if comm.rank == 0:
-        with open(out, "w") as fh:
-            json.dump(dict(mass=mass, p0=p0, length=length, ranks=comm.size, rows=rows), fh)
+        with open(args.out, "w") as fh:
+            json.dump(dict(mass=mass, length=length, ranks=comm.size, restart=args.restart, rows=rows), fh)
+
+
+def parse():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scene")
+    ap.add_argument("out")
+    ap.add_argument("--every", type=float, default=0.5, help="seconds of simulated time between rows")
+    ap.add_argument("--end", type=float, help="end time (s); default the scene's time.end_s")
+    ap.add_argument("--restart", help="continue from this checkpoint file")
+    ap.add_argument("--save-checkpoint", help="write a checkpoint into this folder at the end")
+    return ap.parse_args()
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], *(float(a) for a in sys.argv[3:]))
+    abort_on_error(main, parse())
