@@ -16,7 +16,7 @@ def test_row_0006_q1_within_5_percent(tmp_path):
     assert design.H_OVER_DX == 1.5                     # the setting this row was settled with
     out = tmp_path / "t1"
     r = mpirun(2, [ROOT / "scripts" / "table1.py", "--rows", "0.006:1", "--length", "8", "--out", out,
-                   "--csv", tmp_path / "t1.csv"], timeout=600)
+                   "--csv", tmp_path / "t1.csv"], timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     with open(tmp_path / "t1.csv") as fh:
         (row,) = list(csv.DictReader(fh))

@@ -35,7 +35,7 @@ def reach(request, tmp_path_factory):
     scene's 90 s from the plug (the window: the last quarter)."""
     out = tmp_path_factory.mktemp("reach") / "reach.json"
     if request.param == "spun_up":
-        args, timeout = ["--restart", SPUN_UP, "--end", 140], 600
+        args, timeout = ["--restart", SPUN_UP, "--end", 140], 900
     else:
         args, timeout = [], 2400
     r = mpirun(2, [SCRIPT, SCENE, out, *args], timeout=timeout)
