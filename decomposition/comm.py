@@ -135,6 +135,9 @@ class SlabDecomposition:
         self.bytes_sent = 0
         self.halo_fields = ("x", "y")
         self._send = ((np.empty(0, np.int64), 0.0), (np.empty(0, np.int64), 0.0))
+        self._send_buf = [np.empty((0, 2)), np.empty((0, 2))]
+        self._recv_buf = [np.empty((0, 2)), np.empty((0, 2))]
+        self._pending = []
 
     # ------------------------------------------------------------------ bounds
     @property
@@ -309,7 +312,10 @@ class SlabDecomposition:
         br = np.concatenate([slabs.pack(arrays, to_r, shift_r), fluid.id[to_r].astype(np.float64)[:, None]], 1)
         ncol = len(arrays) + 1
         from_left, from_right = self._exchange(bl, br, ncol)
-        self._recv = (len(from_left), len(from_right))
+        # buffers of the later stages' update_halo: the same rows, no id column
+        nf = len(self.halo_fields)
+        self._send_buf = [np.empty((len(to_l), nf)), np.empty((len(to_r), nf))]
+        self._recv_buf = [np.empty((len(from_left), nf)), np.empty((len(from_right), nf))]
         fluid.n_total = n
         fluid.reserve(n + len(from_left) + len(from_right))
         arrays = [getattr(fluid, f) for f in self.halo_fields]
@@ -320,20 +326,42 @@ class SlabDecomposition:
             start += len(rb)
         fluid.n_total = start
 
-    def update_halo(self, fluid):
-        """Resend the halo fields on the kept lists (every Runge-Kutta stage).
+    def start_update_halo(self, fluid):
+        """Post the resend of the halo fields on the kept lists (Runge-Kutta
+        stages after the first); :meth:`finish_update_halo` completes it.
 
-        Assumes ``build_halo`` ran this step and no particle was added or
-        removed since: the receiving slots are those ``build_halo`` filled.
+        Nonblocking: the owned particles' pairs that need no halo particle can
+        be computed while the messages travel (mpisph.step).  The buffers and
+        counts are the ones ``build_halo`` set up this step: nothing is
+        allocated and no count is sent.  Assumes no particle was added or
+        removed since ``build_halo``.
         """
         arrays = [getattr(fluid, f) for f in self.halo_fields]
-        (to_l, shift_l), (to_r, shift_r) = self._send
-        from_left, from_right = self._exchange(slabs.pack(arrays, to_l, shift_l),
-                                               slabs.pack(arrays, to_r, shift_r), len(arrays))
-        if (len(from_left), len(from_right)) != self._recv:
-            raise RuntimeError("halo sizes changed between build_halo and update_halo")
-        start = slabs.unpack(from_left, arrays, fluid.n_owned)
-        slabs.unpack(from_right, arrays, start)
+        comm = self.comm
+        reqs = []
+        for k, (p, t_out, t_in) in enumerate(((self.left, TO_LEFT, TO_RIGHT), (self.right, TO_RIGHT, TO_LEFT))):
+            idx, shift = self._send[k]
+            if len(self._recv_buf[k]):
+                reqs.append(comm.Irecv(self._recv_buf[k], source=p, tag=t_in + 2))
+            if len(idx) and p != MPI.PROC_NULL:
+                slabs.pack(arrays, idx, shift, out=self._send_buf[k])
+                reqs.append(comm.Isend(self._send_buf[k], dest=p, tag=t_out + 2))
+                self.bytes_sent += self._send_buf[k].nbytes
+        self._pending = reqs
+
+    def finish_update_halo(self, fluid):
+        """Wait for the halo posted by :meth:`start_update_halo` and write it
+        into the slots ``build_halo`` filled (from the left first)."""
+        self._wait(self._pending)
+        self._pending = []
+        arrays = [getattr(fluid, f) for f in self.halo_fields]
+        start = slabs.unpack(self._recv_buf[0], arrays, fluid.n_owned)
+        slabs.unpack(self._recv_buf[1], arrays, start)
+
+    def update_halo(self, fluid):
+        """Resend the halo fields on the kept lists, and wait for them."""
+        self.start_update_halo(fluid)
+        self.finish_update_halo(fluid)
 
     def select_walls(self, walls):
         """The wall particles this slab needs: its own and those within the

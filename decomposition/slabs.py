@@ -97,14 +97,15 @@ def halo_indices(x, lo, hi, width):
     return np.flatnonzero(x < lo + width), np.flatnonzero(x >= hi - width)
 
 
-def pack(arrays, idx, shift_x=0.0):
-    """Rows idx of the given 1D float arrays as one contiguous (k, nf) buffer.
+def pack(arrays, idx, shift_x=0.0, out=None):
+    """Rows idx of the given 1D float arrays as one contiguous (k, nf) buffer
+    (``out`` when given, else a new one).
 
     The first array must be x; ``shift_x`` is added to it (periodic wrap).
     """
-    buf = np.empty((len(idx), len(arrays)))
+    buf = np.empty((len(idx), len(arrays))) if out is None else out
     for c, a in enumerate(arrays):
-        buf[:, c] = a[idx]
+        np.take(a, idx, out=buf[:, c])
     if shift_x:
         buf[:, 0] += shift_x
     return buf

@@ -52,7 +52,7 @@ def write(sim, folder, crash_for_test=False):
     f, d, st = sim.fluid, sim.decomp, sim.stepper
     n = f.n_owned
     same, summed, layout = {}, {}, []
-    for e in sim.effects:
+    for e in sim.parts():
         a, b = e.state()
         if a:
             same[e.name] = a

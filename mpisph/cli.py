@@ -94,8 +94,16 @@ def main(argv=None):
     return run(scene, args)
 
 
+def _duration(seconds):
+    """Seconds as a readable duration (s, min, h or days)."""
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
+
+
 def check(scene):
-    from .simulation import estimate
+    from .cost import RATES_MEASURED, estimate
     e = estimate(scene)
     print(f"scene            {scene.name} ({scene.path})")
     print(f"effects          {', '.join(scene.effects)}")
@@ -106,7 +114,9 @@ def check(scene):
     print(f"sound speed      {e['c_s']:.4g} m/s")
     print(f"first dt         {e['dt']:.3e} s (Courant), about {e['steps']} steps to {scene.time.end_s} s")
     print(f"memory           about {e['memory_mb']:.1f} MB")
-    print(f"cost             {e['particle_steps']:.3e} particle-steps, about {e['est_seconds_1core'] / 60:.1f} min on one core")
+    print(f"cost             {e['particle_steps']:.3e} particle-steps, about {_duration(e['est_seconds_1core'])} on "
+          f"one core, {_duration(e['est_seconds_2ranks'])} on 2 ranks ({e['rate_1core'] / 1e6:.3g} M particle-steps/s "
+          f"per core, measured {RATES_MEASURED})")
     return 0
 
 

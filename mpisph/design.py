@@ -1,16 +1,17 @@
 """``mpisph design``: from a channel's discharge, slope and Manning n to the SPH
 settings that should reproduce it, their cost, and a ready scene file.
 
-Cost model: a channel of length L at the normal depth holds L H / dx^2 fluid
-particles; it is run until outflow equals inflow, taken as two residence
-times 2 L / V (filling, then one full exchange of the water); dt is the
-Courant step of the scene (``time.cfl`` h / (c_s + V_max)) with
-c_s = 10 V_max and V_max = 1.3 V.  Hours come from the particle-step rate
-measured on this machine by ``scripts/bench.py`` (docs/performance.md).
+Cost: the channel scene that ``--write-scene --scene-kind channel`` would
+write for a length L (inflow at the normal depth, run until outflow equals
+inflow, taken as two residence times 2 L / V; c_s = 10 V_max, V_max = 1.3 V),
+priced by :func:`mpisph.cost.estimate`, the model ``mpisph check`` prints:
+the two give the same figures for the same scene.
 """
 import math
+import tomllib
 
 from . import calibration as cal
+from .cost import SPEEDUP_2RANKS, estimate
 
 # Ranges the paper calibrated (Table 1 and Table 2 of the source paper; cases/reference)
 CALIBRATED = {"q": (1.0, 120.0), "d_a": (0.016, 0.28), "c_rough": (0.0005, 0.008), "alpha": (0.0, 0.03)}
@@ -24,23 +25,16 @@ KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md s
 H_OVER_DX = 1.5
 CFL = 0.2
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
-# particle-steps/s on one core of this machine, Gaussian kernel, fused pair loop:
-# 0.38-0.48 M measured on the 100 k channel at h = 1.2 dx (docs/performance.md);
-# the lower figure.  The pair count per particle grows as (h/dx)^2.
-RATE_1CORE = 0.38e6 * (1.2 / H_OVER_DX) ** 2
-SPEEDUP_2RANKS = 2.0
 
 
-def cost(d, length_m, cores=1):
-    """Particles, simulated time, steps and hours for a channel of length L."""
-    n = length_m * d["depth"] / d["dx"] ** 2
-    v_max = SPEED_MARGIN * d["velocity"]
-    dt = CFL * H_OVER_DX * d["dx"] / (10.0 * v_max + v_max)
-    t_end = 2.0 * length_m / d["velocity"]
-    steps = t_end / dt
-    rate = RATE_1CORE * (SPEEDUP_2RANKS if cores >= 2 else 1.0)
-    return dict(length=length_m, particles=n, t_end=t_end, dt=dt, steps=steps, hours=n * steps / rate / 3600.0,
-                c_s=10.0 * v_max)
+def cost(d, length_m):
+    """Particles, simulated time, dt, steps and hours (1 core, 2 ranks) of the
+    designed channel of length L: :func:`mpisph.cost.estimate` of its scene."""
+    from .scene import from_dict
+    scene = from_dict(tomllib.loads(scene_body(d, "channel", length_m)[0]), "<mpisph design>")
+    e = estimate(scene)
+    return dict(length=length_m, particles=e["n_fluid"], t_end=scene.time.end_s, dt=e["dt"], steps=e["steps"],
+                hours=e["est_seconds_1core"] / 3600.0, hours_2ranks=e["est_seconds_2ranks"] / 3600.0, c_s=e["c_s"])
 
 
 def warnings(d):
@@ -81,10 +75,10 @@ def report(d, lengths=(400.0, 1500.0)):
     c0 = cost(d, lengths[0])
     lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")
     for length in lengths:
-        c1, c2 = cost(d, length), cost(d, length, cores=2)
-        lines.append(f"cost {length:6.0f} m  {c1['particles']:.3g} particles, {c1['t_end']:.0f} s simulated "
-                     f"(2 L/V), {c1['steps']:.3g} steps: about {c1['hours']:.3g} h on 1 core, "
-                     f"{c2['hours']:.3g} h on 2 ranks")
+        c = cost(d, length)
+        lines.append(f"cost {length:6.0f} m  {c['particles']:.3g} particles, {c['t_end']:.0f} s simulated "
+                     f"(2 L/V), {c['steps']:.3g} steps: about {c['hours']:.3g} h on 1 core, "
+                     f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same)")
     w = warnings(d)
     lines += [f"warning        {x}" for x in w] or ["warnings       none"]
     return "\n".join(lines)
@@ -92,7 +86,25 @@ def report(d, lengths=(400.0, 1500.0)):
 
 def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX):
     """A ready scene (TOML) for the design: a periodic reach (default) or a
-    channel with inflow, friction and outflow."""
+    channel with inflow, friction and outflow, headed by what it is and costs."""
+    from .scene import from_dict
+    body, info = scene_body(d, kind, length_m, name, end_s, h_over_dx)
+    e = estimate(from_dict(tomllib.loads(body), "<mpisph design>"))
+    hours = e["est_seconds_1core"] / 3600.0
+    head = [
+        f"# Written by mpisph design: q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}.",
+        f"#   Normal depth {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s (E8); dx = {d['dx']:.4g} m "
+        f"(D_a = {d['d_a']:.3g}), alpha = {d['alpha']:.4g} (E30 number {d['similarity']:.3g}); "
+        f"C_rough = {d['c_rough']:.4g} (E31).",
+        f"# {info}, {e['n_fluid']} fluid particles, {e['steps']} steps.",
+        f"# Expected run time: about {hours:.2g} h on 1 core, {hours / SPEEDUP_2RANKS:.2g} h on 2 ranks "
+        f"(mpisph check).",
+    ]
+    return "\n".join(head) + "\n" + body
+
+
+def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX):
+    """(TOML text, one-line description) of the designed scene, without its header."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
@@ -107,17 +119,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     if end_s is None:
         end_s = 4.0 * v / (2 * 9.81 * d["slope"]) if periodic else 2.0 * length_m / v
     name = name or (f"{'reach' if periodic else 'channel'}_q{d['q']:g}_n{d['n']:g}")
-    cost1 = cost(d, length_m)
-    n_particles = rows * cols
-    hours = n_particles * end_s / cost1["dt"] / RATE_1CORE / 3600.0
-    head = [
-        f"# Written by mpisph design: q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}.",
-        f"#   Normal depth {depth:.4g} m, V = {v:.4g} m/s (E8); dx = {dx:.4g} m (D_a = {d['d_a']:.3g}), "
-        f"alpha = {d['alpha']:.4g} (E30 number {d['similarity']:.3g}); C_rough = {d['c_rough']:.4g} (E31).",
-        f"# {'Periodic reach' if periodic else 'Channel'} {length_m:g} m long, {n_particles} fluid particles, "
-        f"{end_s:.0f} s simulated.",
-        f"# Expected run time: about {hours:.2g} h on 1 core, {hours / SPEEDUP_2RANKS:.2g} h on 2 ranks.",
-    ]
+    info = f"{'Periodic reach' if periodic else 'Channel'} {length_m:g} m long, {end_s:.0f} s simulated"
     effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
     if not periodic:
         effects += ["inflow", "outflow"]
@@ -153,4 +155,4 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
              f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
              "[time]", f"end_s = {end_s:.4g}", "",
              "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
-    return "\n".join(head + body)
+    return "\n".join(body), info

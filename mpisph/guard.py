@@ -53,27 +53,25 @@ def contributions(stepper, k):
     """Each rate effect's (ax, ay) on owned particle k, evaluated for the
     current positions (the rate arrays are restored after).
 
-    The particles are binned again first: the stage context's cell lists
-    belong to the last stage's positions, or to none before the first stage
-    (a failure found by the check at step 0), and the pair loops index
-    through them -- with stale or empty lists they read past their arrays
-    (a segfault, measured with a particle started behind the bed)."""
+    The particles are binned and the neighbour lists built again first: the
+    step's lists belong to its start, or to none before the first step (a
+    failure found by the check at step 0), and the pair loops index through
+    them -- with stale or empty lists they read past their arrays (a
+    segfault, measured with a particle started behind the bed)."""
     f, ctx = stepper.fluid, stepper.ctx
     n = f.n_owned
-    if len(ctx.order) < f.n_total:
-        ctx.order = np.zeros(f.capacity, np.int64)
-    stepper.grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
+    stepper.build_lists()
     saved = [a[:n].copy() for a in (f.ax, f.ay, f.drho)]
     out = []
-    for hook in stepper.rate_hooks:
+    for name, evaluate in stepper.effect_evaluations():
         f.ax[:n] = 0.0
         f.ay[:n] = 0.0
         f.drho[:n] = 0.0
         try:
-            hook(ctx)
-            out.append((hook.__self__.name, float(f.ax[k]), float(f.ay[k])))
+            evaluate()
+            out.append((name, float(f.ax[k]), float(f.ay[k])))
         except Exception as exc:        # a diagnosis must not hide the failure it explains
-            out.append((hook.__self__.name, math.nan, repr(exc)))
+            out.append((name, math.nan, repr(exc)))
     for a, s in zip((f.ax, f.ay, f.drho), saved):
         a[:n] = s
     return out

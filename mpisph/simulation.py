@@ -16,28 +16,6 @@ from .step import Stepper
 HALO_SKIN = 0.1   # halo width = (1 + HALO_SKIN) * largest interaction radius
 
 
-def estimate(scene):
-    """Particle counts, h, c_s, first dt and cost, without running (``mpisph check``)."""
-    p = scene.particles
-    n_fluid = sum(max(1, round((b.x_max_m - b.x_min_m) / p.dx_m)) * max(1, round((b.y_max_m - b.y_min_m) / p.dx_m))
-                  for b in scene.fluid)
-    walls = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m) if scene.walls.segments else None
-    n_wall = walls.n if walls is not None else 0
-    if "inflow" in scene.effects:
-        # a channel that fills: count it full, from the inlet to the outlet at the inflow depth
-        end = min(scene.outflow.x_m, scene.domain.x_max_m)
-        n_fluid = max(n_fluid, int((end - scene.inflow.x_m) * scene.inflow.depth_m / p.dx_m ** 2))
-    dt = min(scene.time.dt_max_s, scene.time.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s))
-    steps = int(math.ceil(scene.time.end_s / dt))
-    # particle-steps/s on one core of this 2-core Xeon, measured by scripts/bench.py
-    # (docs/performance.md, 100 k channel, fused loop): 0.38-0.48 M with the
-    # Gaussian, 1.07 M with Wendland C2; the lower figures
-    rate = 0.9e6 if p.kernel == "wendland_c2" else 0.38e6
-    return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
-                memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0,
-                particle_steps=float(n_fluid) * steps, est_seconds_1core=float(n_fluid) * steps / rate)
-
-
 class Simulation:
     """One run of a scene on the ranks of ``decomp``'s communicator."""
 
@@ -128,7 +106,7 @@ class Simulation:
         st.set_bounds()
         st.t, st.step_count, st.dt = float(meta["t"]), int(meta["step"]), float(meta["dt"])
         self.rebalances = int(meta["rebalances"])
-        for e in self.effects:
+        for e in self.parts():
             summed = meta["effects_summed"].get(e.name, {})
             if d.rank != 0:
                 summed = {k: ([0.0] * len(v) if isinstance(v, list) else 0) for k, v in summed.items()}
@@ -271,6 +249,10 @@ class Simulation:
         if d.rank == 0 and self.log:
             self._progress(self.wall_seconds, st.step_count - steps0, self.particle_steps, t_end, final=True)
         return self.diag_rows[-1]
+
+    def parts(self):
+        """The named effects, fused ones as their parts (effects.fused)."""
+        return [p for e in self.effects for p in e.parts()]
 
     def counters(self):
         """Global counters of the effects (injected, left, ...)."""

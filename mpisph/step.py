@@ -1,10 +1,20 @@
 """The time step: third-order TVD Runge-Kutta over the scene's effects.
 
-Ties the layers together: at every stage it asks the decomposition for the
-halo, bins owned + halo particles into cells, zeroes the rates and calls the
-``rates`` hook of each active effect; after the first stage it picks the
-global dt from the Courant and force conditions and the effects' own limits.
-Nothing here branches on an effect's name.
+Ties the layers together.  Once per step (``prepare``): migration, the
+reordering by cell, the halo, and the neighbour lists of the step (mpisph.
+lists).  At every stage (``evaluate``): zero the rates, then the effects
+that read neighbours (``particle_pass`` on each particle, ``pair_rates`` on
+the pairs), then every other effect's ``rates``, each group in the scene's
+order; after the first stage, the global dt from the Courant and force
+conditions and the effects' own limits.  Nothing here branches on an
+effect's name.
+
+The halo overlaps with work: at the second and third stage the halo's
+update is posted first, the pair sums of the interior particles (no halo
+particle in their list) are computed while it travels, and those of the
+boundary particles after it has arrived.  A particle's sums are the same
+whichever group it falls in, so the results do not depend on the
+decomposition.
 """
 import math
 import time
@@ -14,6 +24,7 @@ import numpy as np
 from . import guard
 from .kernels import grid as kgrid
 from .kernels import integrate
+from .lists import NeighbourLists
 from .particles import STATE_FIELDS
 
 # Shu-Osher TVD RK3: u <- a u0 + b (u + dt L(u))
@@ -37,13 +48,15 @@ class Grid:
 
 
 class StageContext:
-    """What an effect's hooks see: particles, grid and cell lists."""
+    """What an effect's hooks see: particles, walls, grid and the step's
+    neighbour lists."""
 
-    def __init__(self, fluid, walls, grid, wall_start, wall_order):
+    def __init__(self, fluid, walls, grid, wall_start, wall_order, lists):
         self.fluid, self.walls, self.grid = fluid, walls, grid
         self.wall_start, self.wall_order = wall_start, wall_order
         self.cell_start = grid.cell_start
         self.order = np.zeros(0, np.int64)
+        self.lists = lists
         self.t = 0.0          # time at the start of the current step
 
 
@@ -60,7 +73,14 @@ class Stepper:
         # fields read from neighbours: the union over the active effects
         self.halo_fields = tuple(dict.fromkeys(f for e in effects for f in e.reads))
         self.needs_walls = any(e.reads_walls for e in effects)
+        self.pair_effects = [e for e in effects if e.provides("pair_rates")]
         self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
+        # list radii: interaction radius plus the halo's skin (dt keeps every
+        # particle within a quarter of the skin during a step, see choose_dt)
+        skin = decomp.width - self.radius
+        fluid_r = max([e.radius() for e in self.pair_effects] + [0.0])
+        wall_r = max([e.radius() for e in effects if e.reads_walls] + [0.0])
+        self.lists = NeighbourLists(fluid_r + skin if fluid_r else 0.0, wall_r + skin if wall_r else 0.0)
         self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
         self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
         self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
@@ -73,6 +93,7 @@ class Stepper:
         self.dt = 0.0
         self.on_blowup = None         # guard.Guard.stop, set by the simulation
         self.dt_min = scene.time.dt_min_s
+        self.overlap = True           # overlap the halo with the interior pairs (False: for measuring it)
         self.set_bounds()
 
     def set_bounds(self):
@@ -86,7 +107,7 @@ class Stepper:
         g = self.grid
         kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
                             g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, self.wall_start, self.wall_order)
-        self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order)
+        self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order, self.lists)
 
     def _tick(self, name, t0):
         t1 = time.perf_counter()
@@ -102,7 +123,7 @@ class Stepper:
         f.permute_owned(order)
 
     def prepare(self):
-        """Migration, reordering and halo: once per step, before the stages."""
+        """Migration, reordering, halo and neighbour lists: once per step, before the stages."""
         t0 = time.perf_counter()
         for hook in self.begin_hooks:
             hook(self)
@@ -115,24 +136,66 @@ class Stepper:
             hook(self)
             t0 = self._tick(hook.__self__.name, t0)
         self.decomp.build_halo(self.fluid, self.halo_fields)
-        self._tick("halo", t0)
+        t0 = self._tick("halo", t0)
+        self.build_lists()
+        self._tick("neighbour_search", t0)
 
-    def evaluate(self):
-        """Rates of all active effects for the current positions (one stage)."""
+    def build_lists(self):
+        """Bin owned + halo particles and build the neighbour lists for the
+        current positions (``prepare``; the guard's diagnosis)."""
         f, ctx = self.fluid, self.ctx
-        t0 = time.perf_counter()
         if len(ctx.order) < f.n_total:
             ctx.order = np.zeros(f.capacity, np.int64)
         self.grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
-        t0 = self._tick("neighbour_search", t0)
-        ctx.t = self.t
+        self.lists.build(f, self.grid, ctx.order, self.walls, self.wall_start, self.wall_order)
+
+    def evaluate(self, stage=0):
+        """Rates of all active effects for the current positions (one stage).
+
+        Stage 0 uses the halo ``build_halo`` sent; at a later stage the
+        halo's update is overlapped with the interior particles' pairs."""
+        f, ctx, lists = self.fluid, self.ctx, self.lists
         n = f.n_owned
         f.ax[:n] = 0.0
         f.ay[:n] = 0.0
         f.drho[:n] = 0.0
+        ctx.t = self.t
+        t0 = time.perf_counter()
+        if stage > 0 and self.pair_effects and self.overlap:
+            self.decomp.start_update_halo(f)
+            t0 = self._tick("halo", t0)
+            t0 = self._pairs(0, n, lists.interior, t0)
+            self.decomp.finish_update_halo(f)
+            t0 = self._tick("halo", t0)
+            t0 = self._pairs(n, f.n_total, lists.boundary, t0)
+        elif self.pair_effects:
+            if stage > 0:
+                self.decomp.update_halo(f)
+                t0 = self._tick("halo", t0)
+            t0 = self._pairs(0, f.n_total, lists.all, t0)
         for hook in self.rate_hooks:
             hook(ctx)
             t0 = self._tick(hook.__self__.name, t0)
+
+    def effect_evaluations(self):
+        """(name, callable) for each rate effect: one evaluation of its rates
+        on every owned particle, alone (the guard's diagnosis)."""
+        f, ctx = self.fluid, self.ctx
+
+        def pairs_of(e):
+            e.particle_pass(ctx, 0, f.n_total)
+            e.pair_rates(ctx, self.lists.all)
+        return ([(e.name, lambda e=e: pairs_of(e)) for e in self.pair_effects]
+                + [(hook.__self__.name, lambda hook=hook: hook(ctx)) for hook in self.rate_hooks])
+
+    def _pairs(self, lo, hi, particles, t0):
+        """Per-particle factors on [lo, hi), then pair sums of ``particles``."""
+        for e in self.pair_effects:
+            e.particle_pass(self.ctx, lo, hi)
+            if len(particles):
+                e.pair_rates(self.ctx, particles)
+            t0 = self._tick(e.name, t0)
+        return t0
 
     def choose_dt(self):
         """Global dt from the first-stage rates (allreduce min)."""
@@ -152,13 +215,17 @@ class Stepper:
             dt = min(dt, self.force_coef * math.sqrt(self.h / amax))
         for hook in self.dt_hooks:
             dt = min(dt, hook(self.ctx))
-        # Halo skin: the halo lists are chosen once per step, so no particle may
-        # move more than the skin (halo width - interaction radius) during it.
-        # Binding only for particles far faster than the flow; the width does
-        # not depend on the rank count, so neither does dt.
+        # Skin: the halo and the neighbour lists are chosen once per step, with
+        # the interaction radius plus the skin (halo width - radius); no pair
+        # may close by more than the skin during the step, so no particle may
+        # move more than half of it: vmax dt <= skin / 4, plus at most
+        # force_coef^2 h / 2 (= 0.03 h) from the acceleration, under half the
+        # skin for the Gaussian's 0.3 h and Wendland's 0.2 h.  Binding only
+        # for particles far faster than the flow; the width does not depend
+        # on the rank count, so neither does dt.
         skin = self.decomp.width - self.radius
         if vmax > 0 and skin > 0:
-            dt = min(dt, skin / vmax)
+            dt = min(dt, 0.25 * skin / vmax)
         dt = self.decomp.min(dt)
         if dt < 0 and self.on_blowup is not None:
             self.on_blowup(None)              # another rank failed
@@ -199,11 +266,7 @@ class Stepper:
         f.rho_0[:n] = f.rho[:n]
         dt = 0.0
         for s, (a, b) in enumerate(RK3):
-            if s > 0:
-                t0 = time.perf_counter()
-                self.decomp.update_halo(f)
-                self._tick("halo", t0)
-            self.evaluate()
+            self.evaluate(s)
             if s == 0:
                 t0 = time.perf_counter()
                 dt = self.choose_dt()

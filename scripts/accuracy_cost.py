@@ -9,14 +9,18 @@ memory is its own):
 
 * ``dam_break``: cases/dam_break.toml at dx = a/10 ... a/40; error = RMS
   relative surge-front error against Martin & Moyce (1952) over their points
-  with T <= 3.35 (``err_late``: T >= 2 only);
+  with T <= 3.35 (``err_late``: T >= 2 only); ``err_self``: the RMS relative
+  distance of the front from the finest run's front over the same times,
+  whose observed order is the method's own (the experiment has friction
+  and a gate the method does not, so the error against it levels off);
 * ``still_water``: cases/still_water.toml at dx = H/10, H/20, H/30, run 3 s;
   error = mid-depth pressure against rho0 g (eta - z) (relative), and the
   largest spurious speed over sqrt(g H);
 * ``options``: at one resolution, what trades accuracy for time: the kernel
-  (Gaussian 3h, the paper's, against Wendland C2 2h), h/dx, and on still
-  water the density filter and the hydrostatic re-initialisation with their
-  periods;
+  (Gaussian 3h, the paper's, against Wendland C2 2h), h/dx, the pair loops
+  scalar (``MPISPH_SIMD=0``, the arithmetic before the vectorised loops:
+  sums in sequence, libm's exp) against vectorised, and on still water the
+  density filter and the hydrostatic re-initialisation with their periods;
 
 * ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
@@ -99,7 +103,25 @@ def measure_dam_break(sim, sc):
     T, _, _, err = reference.surge_front(np.array(t), np.array(xf), A)
     late = T >= 2.0
     return dict(error=float(np.sqrt(np.mean(err ** 2))), err_late=float(np.sqrt(np.mean(err[late] ** 2))),
-                err_max=float(np.abs(err).max()))
+                err_max=float(np.abs(err).max()), front_t=t, front_x=xf)
+
+
+def error_against_finest(rows):
+    """``err_self`` of each dam-break dx-ladder run: RMS of (x_f - x_f,finest) /
+    x_f,finest at the experiment's times (reference.surge_front's T <= 3.35),
+    the finest run's front interpolated; the finest run itself gets none."""
+    from mpisph import reference
+    ladder = [r for r in rows if r["ladder"] == "dam_break dx"]
+    if len(ladder) < 2:
+        return
+    finest = max(ladder, key=lambda r: r["res"])
+    T_ref, _, _, _ = reference.surge_front(np.array(finest["front_t"]), np.array(finest["front_x"]), A)
+    t_of_T = T_ref / math.sqrt(2 * G / A)               # T = t sqrt(2 g / a)
+    x_fine = np.interp(t_of_T, finest["front_t"], finest["front_x"])
+    for r in ladder:
+        if r is not finest:
+            x = np.interp(t_of_T, r["front_t"], r["front_x"])
+            r["err_self"] = float(np.sqrt(np.mean(((x - x_fine) / x_fine) ** 2)))
 
 
 def measure_still_water(sim, sc):
@@ -214,6 +236,10 @@ def ladders(names, quick):
                             ("wendland_c2", 1.2), ("wendland_c2", 1.5), ("wendland_c2", 2.0)):
             runs.append(dict(ladder="dam_break options", case="dam_break", res=r, kernel=kernel, h_over_dx=hdx,
                              label=f"a/{r} {kernel} h = {hdx} dx"))
+        runs.append(dict(ladder="dam_break options", case="dam_break", res=r, simd=False,
+                         label=f"a/{r} gaussian h = 1.2 dx scalar pair loops"))
+        runs.append(dict(ladder="still_water options", case="still_water", res=r, simd=False,
+                         label=f"H/{r} neither, scalar pair loops"))
         for filt, reinit in ((None, None), (20, None), (5, None), (None, 200), (None, 50), (20, 200)):
             lab = " + ".join([f"filter/{filt}" for _ in [0] if filt] + [f"reinit/{reinit}" for _ in [0] if reinit]) \
                 or "neither"
@@ -278,7 +304,8 @@ def markdown(rows):
         rs = [r for r in rows if r["ladder"] == name]
         front = pareto(rs)
         for r in rs:
-            other = (f"late {r['err_late']:.3f}, max {r['err_max']:.3f}" if r["case"] == "dam_break"
+            vs_fine = f", vs finest {r['err_self']:.4f}" if "err_self" in r else ""
+            other = (f"late {r['err_late']:.3f}, max {r['err_max']:.3f}{vs_fine}" if r["case"] == "dam_break"
                      else f"D_a {r['d_a']:.3f}, alpha {r['alpha_used']:.4g}, n {r['n_sim']:.4g} ({100 * r['n_err']:+.1f} %), "
                           f"{r['ranks']} ranks" if r["case"] == "reach"
                      else f"v/sqrt(gH) {r['v_spurious']:.4f}")
@@ -288,6 +315,11 @@ def markdown(rows):
         p = order_of_convergence(rs) if name.endswith(" dx") else None
         if p is not None:
             lines.append(f"| {name} | observed order (slope of log error vs log dx) | | | | | | {p:.2f} | | |")
+        own = [dict(r, error=r["err_self"]) for r in rs if "err_self" in r]
+        p = order_of_convergence(own)
+        if p is not None:
+            lines.append(f"| {name} | observed order against the finest run (the method's own) | | | | | | "
+                         f"{p:.2f} | | |")
     return "\n".join(lines)
 
 
@@ -319,7 +351,9 @@ def main():
         cmd = [sys.executable, __file__, "--one", json.dumps(spec)]
         if spec["case"] == "reach" and args.ranks_reach > 1:
             cmd = ["mpiexec", "-n", str(args.ranks_reach), sys.executable, "-m", "mpi4py"] + cmd[1:]
-        p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        run_env = env if spec.get("simd", True) else dict(
+            env, MPISPH_SIMD="0", NUMBA_CACHE_DIR=str(ROOT / "runs" / "numba-cache-scalar"))
+        p = subprocess.run(cmd, capture_output=True, text=True, env=run_env)
         line = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")]
         if p.returncode or not line:
             print(f"run {spec['label']} failed (exit {p.returncode}):\n{p.stderr[-2000:]}", file=sys.stderr)
@@ -328,6 +362,10 @@ def main():
         rows.append(r)
         print(f"  {r['ladder']:<20s} {r['label']:<34s} error {r['error']:.4f}  {r['wall_s']:7.1f} s  "
               f"{r['particle_steps']:.3g} particle-steps  {r['peak_mb']:.0f} MB", flush=True)
+    error_against_finest(rows)
+    for r in rows:
+        r.pop("front_t", None)
+        r.pop("front_x", None)
     keys = sorted({k for r in rows for k in r})
     tmp = out.with_suffix(".csv.tmp")
     with open(tmp, "w", newline="") as fh:

@@ -1,44 +1,65 @@
-"""Benchmark: particle-steps per second on the dam break (not a test).
+"""Benchmark: particle-steps per second of the channel and the dam break (not a test).
 
-    .venv/bin/python scripts/bench.py [--sizes 10000 100000] [--steps 20]
+    .venv/bin/python scripts/bench.py [--cases channel dam_break] [--sizes 10000 100000]
+        [--kernels gaussian wendland_c2] [--h-over-dx 1.2 1.5] [--steps N]
+        [--baseline [REV]] [--configs 1x1 1x2 2x1] [--levers]
+    .venv/bin/python scripts/bench.py --memory 1000000
 
-For each size it runs the dam break of cases/dam_break.toml rescaled to about
-that many particles, for a few steps after a warm-up: 1 rank x 1 thread,
-1 rank x 2 threads, and 2 ranks x 1 thread (under mpiexec).  It prints the
-machine, particle-steps/s, neighbour pairs evaluated per second (pairs with
-r < support, counted once per pair loop and per stage), the time of each
-effect, of the neighbour search, of the halo exchange and migration, and the
-bytes sent per step.
+Each configuration runs in a fresh worker process (``mpiexec -n 2`` for 2
+ranks) for a few steps after a warm-up: 1 rank x 1 thread, 1 rank x 2
+threads (left out, with a note, when ``NUMBA_NUM_THREADS`` is exported below
+2), 2 ranks x 1 thread.  It prints particle-steps/s, neighbour pairs
+evaluated per second (pairs with r < support at the start of the measured
+steps, times the pair loops that visit them and the 3 Runge-Kutta stages),
+the time of each effect, of the neighbour search, halo exchange and
+migration, and the bytes sent per step.
+
+``--baseline REV`` (default: :data:`BASELINE`, main before the vectorised
+pair loops) exports REV into a temporary folder and times that tree too,
+configuration by configuration in the same run, with the same venv and
+scene, and prints the speed-up of the working tree over it.
+
+``--levers`` also times this tree with one lever off at a time: the pair
+loops scalar (``MPISPH_SIMD=0``), unfused (pressure and viscosity as two
+loops, the Lennard-Jones and friction walls as two passes), and, on 2 ranks,
+the halo waited for before the pairs instead of overlapped with them.
+
+``channel`` is a periodic reach of the paper's channel (dx = 0.1 m, depth
+2.4 m, friction bed, 1 % slope, 6 m/s) as long as it takes to hold the
+particles; ``dam_break`` is cases/dam_break.toml rescaled.
 """
 import argparse
 import json
 import os
 import platform
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+# main before the vectorised pair loops, neighbour lists and the wall pass (issue 12)
+BASELINE = "fdbdbaf"
+PAIR_LOOPS = ("pressure", "artificial_viscosity", "pressure+artificial_viscosity")
 
 
-def dam_scene(n_target, kernel="gaussian"):
+def dam_scene(n_target, kernel, h_over_dx):
     from mpisph.scene import load
     sc = load(ROOT / "cases" / "dam_break.toml")
     a = 0.25
     dx = a * np.sqrt(2.0 / n_target)
-    sc.particles.dx_m = dx
-    sc.particles.kernel = kernel
+    sc.particles.dx_m, sc.particles.kernel, sc.particles.h_over_dx = dx, kernel, h_over_dx
     sc.walls.dxc_m = 0.4 * dx
     b = sc.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, a + dx / 2, dx / 2, 2 * a + dx / 2
     return sc
 
 
-def channel_scene(n_target, kernel="gaussian"):
+def channel_scene(n_target, kernel, h_over_dx):
     """A periodic reach of the paper's channel (dx = 0.1 m, depth 2.4 m,
     friction bed, 1 % slope), as long as it takes to hold n_target particles."""
     from mpisph.scene import load
@@ -46,7 +67,7 @@ def channel_scene(n_target, kernel="gaussian"):
     dx, depth = 0.1, 2.4
     length = round(n_target / (depth / dx)) * dx
     sc.effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
-    sc.particles.dx_m, sc.particles.kernel = dx, kernel
+    sc.particles.dx_m, sc.particles.kernel, sc.particles.h_over_dx = dx, kernel, h_over_dx
     sc.walls.dxc_m, sc.walls.c_rough = 0.04, 0.008
     sc.walls.segments = [[0.0, 0.0, length, 0.0]]
     sc.domain.x_max_m, sc.domain.y_max_m = length, 6.0
@@ -60,15 +81,16 @@ CASES = {"dam_break": dam_scene, "channel": channel_scene}
 
 
 def pair_count(sim):
-    """Pairs (i, j), i owned, with r < support, at the current positions."""
+    """Pairs (i, j), i owned, with r < support, at the current positions
+    (a cell scan in numpy, with what every tree of mpisph has: the stepper's
+    grid, ``bin`` and ``cell_codes``)."""
+    from mpisph.kernels.grid import cell_codes
     from mpisph.kernels.smoothing import KERNELS, SUPPORT_OVER_H
-    f = sim.fluid
-    sc = sim.scene
+    f, sc = sim.fluid, sim.scene
     support = SUPPORT_OVER_H[KERNELS[sc.particles.kernel]] * sc.h
     g = sim.stepper.grid
     order = np.zeros(f.n_total, np.int64)
     g.bin(f.x, f.y, f.id, f.n_total, order)
-    from mpisph.kernels.grid import cell_codes
     cells = cell_codes(f.x, f.y, f.n_owned, g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny)
     total = 0
     cs = g.cell_start
@@ -83,18 +105,18 @@ def pair_count(sim):
     return total
 
 
-PAIR_LOOPS = ("pressure", "artificial_viscosity", "pressure+artificial_viscosity")
-
-
-def run_case(n_target, steps, kernel, comm=None, case="dam_break", fuse=True):
+def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
+    """Time ``steps`` steps after 3 of warm-up (compiled by then); on every rank."""
     import numba
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
-    comm = comm or world()
-    sc = CASES[case](n_target, kernel)
+    comm = world()
+    sc = CASES[case](n_target, kernel, h_over_dx)
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None, fuse=fuse)
     sim.rebalance_every = 0
-    for _ in range(3):                        # warm-up (compiled already by the cache)
+    if not overlap:
+        sim.stepper.overlap = False
+    for _ in range(3):
         sim.stepper.step()
     sim.timers.clear()
     sim.decomp.bytes_sent = 0
@@ -111,10 +133,143 @@ def run_case(n_target, steps, kernel, comm=None, case="dam_break", fuse=True):
     # loop that visits it (1 when fused, 2 when not) and per RK stage
     loops = sum(1 for e in sim.effects if e.name in PAIR_LOOPS)
     timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
-    return dict(case=case, fused=loops == 1, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel, steps=steps, wall=wall,
-                psteps=n * steps / wall, pairs_per_s=pairs * 3 * loops * steps / wall,
-                pairs_per_particle=pairs / n, timers_ms={k: 1e3 * v for k, v in timers.items()},
+    return dict(case=case, fused=loops == 1, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel,
+                h_over_dx=h_over_dx, steps=steps, wall=wall, psteps=n * steps / wall,
+                pairs_per_s=pairs * 3 * loops * steps / wall, pairs_per_particle=pairs / n,
+                timers_ms={k: 1e3 * v for k, v in timers.items()},
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
+
+
+def worker(args):
+    """One configuration in this process (and its mpiexec siblings): the JSON on rank 0."""
+    from decomposition.comm import world
+    r = run_case(args.cases[0], args.sizes[0], args.steps, args.kernels[0], args.h_over_dx[0],
+                 fuse=args.variant != "unfused", overlap=args.variant != "no-overlap")
+    if world().rank == 0:
+        Path(args.json).write_text(json.dumps(r))
+    return 0
+
+
+VARIANTS = ("scalar", "unfused", "no-overlap")     # the levers --levers turns off, one at a time
+
+
+def measure(tree, config, case, n, steps, kernel, h_over_dx, variant=None):
+    """Run one configuration ('RxT': R ranks x T threads) of ``tree`` in a
+    worker; ``variant``: one of VARIANTS, or None for the tree as it is."""
+    ranks, threads = (int(v) for v in config.split("x"))
+    out = Path(tempfile.mkstemp(suffix=".json", prefix="mpisph-bench-")[1])
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), PYTHONPATH=str(tree))
+    env.setdefault("UCX_TLS", "tcp,sm,self")
+    env.setdefault("HYDRA_LAUNCHER", "fork")
+    if variant == "scalar":           # its own numba cache: the flags differ, the functions do not
+        env.update(MPISPH_SIMD="0", NUMBA_CACHE_DIR=str(Path(tempfile.gettempdir()) / "mpisph-bench-scalar-cache"))
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--tree", str(tree), "--sizes", str(n),
+           "--steps", str(steps), "--kernels", kernel, "--cases", case, "--h-over-dx", str(h_over_dx),
+           "--json", str(out)] + (["--variant", variant] if variant else [])
+    if ranks > 1:
+        cmd = ["mpiexec", "-n", str(ranks), sys.executable, "-m", "mpi4py"] + cmd[1:]
+    try:
+        subprocess.run(cmd, check=True, env=env, cwd=tree)
+        return json.loads(out.read_text())
+    finally:
+        out.unlink(missing_ok=True)
+
+
+def show(r, tag=""):
+    t = r["timers_ms"]
+    comm_ms = t.get("halo", 0) + t.get("migrate", 0)
+    step_ms = 1e3 * r["wall"] / r["steps"]
+    parts = "  ".join(f"{k} {v:.1f}" for k, v in sorted(t.items(), key=lambda kv: -kv[1]))
+    print(f"  {tag:8s} {r['case']:<9s} {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  "
+          f"{r['kernel']:<11s} h {r['h_over_dx']:g} dx {'fused' if r.get('fused') else 'split':5s} "
+          f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
+          f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
+          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
+    print(f"           ms per step: {parts}")
+    sys.stdout.flush()
+
+
+def export(rev):
+    """The tree of git revision ``rev`` in a new temporary folder."""
+    folder = Path(tempfile.mkdtemp(prefix=f"mpisph-{rev}-"))
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(folder)], input=archive, check=True)
+    return folder
+
+
+def configs_to_run(asked):
+    """The configurations asked for, less those the exported NUMBA_NUM_THREADS rules out."""
+    cap = os.environ.get("NUMBA_NUM_THREADS")
+    out = []
+    for c in asked:
+        threads = int(c.split("x")[1])
+        if cap is not None and threads > int(cap):
+            print(f"note: {c} left out: NUMBA_NUM_THREADS={cap} is exported (unset it to time {threads} threads)")
+            continue
+        out.append(c)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[100000])
+    ap.add_argument("--steps", type=int, default=0, help="steps per run (default: ~2e6 particle-steps)")
+    ap.add_argument("--kernels", nargs="+", default=["gaussian"])
+    ap.add_argument("--h-over-dx", type=float, nargs="+", default=[1.2])
+    ap.add_argument("--cases", nargs="+", default=["channel"], choices=list(CASES))
+    ap.add_argument("--configs", nargs="+", default=["1x1", "1x2", "2x1"], help="RANKSxTHREADS")
+    ap.add_argument("--baseline", nargs="?", const=BASELINE, help=f"also time git revision REV (default {BASELINE})")
+    ap.add_argument("--levers", action="store_true", help="also time this tree with each lever off in turn")
+    ap.add_argument("--memory", type=int, metavar="N", help="only measure peak memory per particle at N particles")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--tree", help=argparse.SUPPRESS)
+    ap.add_argument("--json", help=argparse.SUPPRESS)
+    ap.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.worker:
+        return worker(args)
+    if args.memory:
+        return memory(args.memory, args.kernels[0])
+    import numba
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
+               platform.processor())
+    print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}")
+    configs = configs_to_run(args.configs)
+    base_tree = export(args.baseline) if args.baseline else None
+    if base_tree:
+        print(f"baseline: {args.baseline} exported to {base_tree}")
+    try:
+        for case in args.cases:
+            for n in args.sizes:
+                for kernel in args.kernels:
+                    for hdx in args.h_over_dx:
+                        steps = args.steps or max(3, int(2e6 / n))
+                        for config in configs:
+                            compare(base_tree, config, case, n, steps, kernel, hdx, args.levers)
+    finally:
+        if base_tree:
+            shutil.rmtree(base_tree, ignore_errors=True)
+    return 0
+
+
+def compare(base_tree, config, case, n, steps, kernel, hdx, levers):
+    """One configuration: the baseline tree (if any), then this one, their
+    ratio, and with ``levers`` this tree with each lever off."""
+    old = measure(base_tree, config, case, n, steps, kernel, hdx) if base_tree else None
+    if old:
+        show(old, "baseline")
+    new = measure(ROOT, config, case, n, steps, kernel, hdx)
+    show(new, "this")
+    if old:
+        print(f"           this tree vs baseline, {config}: {new['psteps'] / old['psteps']:.2f}x particle-steps/s; "
+              f"{new['pairs_per_s'] / 1e6 / (new['ranks'] * new['threads']):.1f} M pairs/s per core "
+              f"(baseline {old['pairs_per_s'] / 1e6 / (old['ranks'] * old['threads']):.1f})")
+    for variant in (VARIANTS if levers else ()):
+        if variant == "no-overlap" and config.startswith("1x"):
+            continue
+        off = measure(ROOT, config, case, n, steps, kernel, hdx, variant)
+        show(off, variant)
+        print(f"           {variant}: this tree is {off['wall'] / new['wall']:.2f}x faster with the lever on")
 
 
 def memory(n_target, kernel):
@@ -125,7 +280,7 @@ def memory(n_target, kernel):
     from mpisph.simulation import Simulation
     comm = world()
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    sc = channel_scene(n_target, kernel)
+    sc = channel_scene(n_target, kernel, 1.2)
     t0 = time.perf_counter()
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
     for _ in range(2):
@@ -135,78 +290,12 @@ def memory(n_target, kernel):
     print(f"  memory: channel {n} particles ({kernel}), 1 rank: peak RSS {peak / 1e6:.0f} MB = "
           f"{peak / n:.0f} B/particle; above the {base / 1e6:.0f} MB baseline: {(peak - base) / n:.0f} B/particle "
           f"({time.perf_counter() - t0:.0f} s for set-up and 2 steps)")
-
-
-def show(r):
-    t = r["timers_ms"]
-    comm_ms = t.get("halo", 0) + t.get("migrate", 0)
-    step_ms = 1e3 * r["wall"] / r["steps"]
-    parts = "  ".join(f"{k} {v:.1f}" for k, v in sorted(t.items(), key=lambda kv: -kv[1]))
-    print(f"  {r['case']:<9s} {r['n']:>7d} particles  {r['ranks']} rank x {r['threads']} thread  {r['kernel']:<11s} "
-          f"{'fused' if r.get('fused') else 'split':5s} "
-          f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
-          f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
-          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
-    print(f"      ms per step: {parts}")
-    sys.stdout.flush()
-
-
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[10000, 100000])
-    ap.add_argument("--steps", type=int, default=0, help="steps per run (default: ~2e6 particle-steps)")
-    ap.add_argument("--kernels", nargs="+", default=["gaussian"])
-    ap.add_argument("--cases", nargs="+", default=["dam_break"], choices=list(CASES))
-    ap.add_argument("--split", action="store_true",
-                    help="also time pressure and viscosity as two pair loops (the unfused reference)")
-    ap.add_argument("--memory", type=int, metavar="N", help="only measure peak memory per particle at N particles")
-    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--json", help=argparse.SUPPRESS)
-    args = ap.parse_args()
-    if args.worker:
-        from decomposition.comm import world
-        r = run_case(args.sizes[0], args.steps, args.kernels[0], case=args.cases[0])
-        if world().rank == 0:
-            Path(args.json).write_text(json.dumps(r))
-        return 0
-    if args.memory:
-        memory(args.memory, args.kernels[0])
-        return 0
-    import numba
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
-    print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}")
-    for case, n, kernel in ((c, n, k) for c in args.cases for n in args.sizes for k in args.kernels):
-            steps = args.steps or max(3, int(2e6 / n))
-            base = None
-            if args.split:
-                numba.set_num_threads(1)
-                r = run_case(n, steps, kernel, case=case, fuse=False)
-                show(r)
-                split = r["wall"]
-            for threads in (1, 2):
-                numba.set_num_threads(threads)
-                r = run_case(n, steps, kernel, case=case)
-                show(r)
-                base = base or r["wall"]
-                if threads == 1 and args.split:
-                    print(f"      fused vs split pair loops, 1 x 1: {split / r['wall']:.2f}x")
-                if threads == 2:
-                    print(f"      speed-up 1 rank x 2 threads vs 1 x 1: {base / r['wall']:.2f}")
-            numba.set_num_threads(1)
-            out = Path(f"/tmp/mpisph-bench-{os.getpid()}.json")
-            env = dict(os.environ, NUMBA_NUM_THREADS="1")
-            env.setdefault("UCX_TLS", "tcp,sm,self")
-            env.setdefault("HYDRA_LAUNCHER", "fork")
-            subprocess.run(["mpiexec", "-n", "2", sys.executable, "-m", "mpi4py", __file__, "--worker",
-                            "--sizes", str(n), "--steps", str(steps), "--kernels", kernel, "--cases", case,
-                            "--json", str(out)], check=True, env=env)
-            r = json.loads(out.read_text())
-            show(r)
-            print(f"      speed-up 2 ranks x 1 thread vs 1 x 1: {base / r['wall']:.2f} "
-                  f"(efficiency {50 * base / r['wall']:.0f} %)")
-            out.unlink()
     return 0
 
 
 if __name__ == "__main__":
+    if "--tree" in sys.argv:         # a worker: import mpisph from the tree it times
+        sys.path.insert(0, sys.argv[sys.argv.index("--tree") + 1])
+    else:
+        sys.path.insert(0, str(ROOT))
     sys.exit(main())

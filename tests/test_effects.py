@@ -5,11 +5,12 @@ import pytest
 
 from mpisph import effects
 from mpisph.kernels import pairs
+from mpisph.kernels import walls as kwalls
 from mpisph.scene import load
 from conftest import CASES, run_scene
 
 PAIR_KERNELS = {"pressure": "continuity_pressure", "artificial_viscosity": "artificial_viscosity",
-                "lennard_jones_walls": "lennard_jones_walls", "pressure+artificial_viscosity": "pressure_viscosity"}
+                "pressure+artificial_viscosity": "pressure_viscosity"}
 
 
 @pytest.fixture
@@ -22,6 +23,14 @@ def counted(monkeypatch):
             calls[_name] += 1
             return _orig(*a, **k)
         monkeypatch.setattr(pairs, kname, wrapper)
+    # the wall pass computes E6 and/or E17 by its flags (..., lj, friction, ax, ay)
+    original = kwalls.wall_forces
+
+    def walls(*a, _orig=original):
+        calls["lennard_jones_walls"] += bool(a[-4])
+        calls["friction"] += bool(a[-3])
+        return _orig(*a)
+    monkeypatch.setattr(kwalls, "wall_forces", walls)
     from mpisph.effects import gravity, damping
     for mod, fname in ((gravity, "add_gravity"), (damping, "add_damping")):
         original = getattr(mod, fname)
@@ -33,12 +42,14 @@ def counted(monkeypatch):
     return calls
 
 
-@pytest.mark.parametrize("left_out", ["artificial_viscosity", "lennard_jones_walls", "gravity", "initial_damping"])
+@pytest.mark.parametrize("left_out", ["artificial_viscosity", "lennard_jones_walls", "friction", "gravity",
+                                      "initial_damping"])
 def test_effect_left_out_is_never_called(counted, left_out):
     scene = load(CASES / "still_water.toml")
-    scene.effects = [e for e in scene.effects if e != left_out]
+    scene.effects = [e for e in scene.effects if e != left_out] + (["friction"] if left_out != "friction" else [])
     run_scene(scene, max_steps=3)
-    names = {"gravity": "add_gravity", "initial_damping": "add_damping"}
+    names = {"gravity": "add_gravity", "initial_damping": "add_damping", "lennard_jones_walls": "lennard_jones_walls",
+             "friction": "friction"}
     kname = PAIR_KERNELS.get(left_out) or names[left_out]
     assert counted[kname] == 0
     # every named effect did run: 3 steps x 3 stages; pressure and viscosity

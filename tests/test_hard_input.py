@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from mpisph import checkpoint
 from mpisph.scene import SceneError, from_dict, load
-from mpisph.simulation import estimate
+from mpisph.cost import estimate
 from conftest import CASES, PY, ROOT, cli, mpirun
 
 import subprocess

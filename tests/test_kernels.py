@@ -104,45 +104,148 @@ def test_bin_particles_finds_every_pair_and_orders_by_id():
 
 def test_kernels_do_not_import_mpi4py():
     code = ("import sys, mpisph.kernels.pairs, mpisph.kernels.grid, mpisph.kernels.integrate, "
-            "mpisph.kernels.smoothing, mpisph.effects; "
+            "mpisph.kernels.smoothing, mpisph.kernels.neighbours, mpisph.kernels.walls, mpisph.effects; "
             "sys.exit(1 if 'mpi4py' in sys.modules else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
-@pytest.mark.parametrize("kernel", [GAUSSIAN, WENDLAND_C2])
-def test_fused_pair_loop_equals_the_two_loops(kernel):
-    """pressure_viscosity gives the sums of continuity_pressure followed by
-    artificial_viscosity (rounding order aside) on a disordered, moving block."""
-    from mpisph.kernels import pairs
-    rng = np.random.default_rng(3)
-    dx, h = 0.1, 0.12
-    gx, gy = np.meshgrid(np.arange(20) * dx, np.arange(12) * dx)
-    x = gx.ravel() + 0.02 * rng.standard_normal(gx.size)
-    y = gy.ravel() + 0.02 * rng.standard_normal(gx.size)
+def block_of_particles(n_side=(20, 12), dx=0.1, jitter=0.02, seed=3):
+    """A disordered, moving block with Tait-like fields (for the pair loops)."""
+    rng = np.random.default_rng(seed)
+    gx, gy = np.meshgrid(np.arange(n_side[0]) * dx, np.arange(n_side[1]) * dx)
+    x = gx.ravel() + jitter * rng.standard_normal(gx.size)
+    y = gy.ravel() + jitter * rng.standard_normal(gx.size)
     n = len(x)
     vx, vy = rng.standard_normal(n), rng.standard_normal(n)
     rho = 1000 * (1 + 0.01 * rng.standard_normal(n))
     pr = 1e5 * (rho / 1000 - 1) / rho ** 2
     snd = 30 * (rho / 1000) ** 3
     mass = rho * dx * dx
-    support = SUPPORT_OVER_H[kernel] * h
-    cs = support
+    return dict(x=x, y=y, vx=vx, vy=vy, rho=rho, pr=pr, snd=snd, mass=mass, n=n)
+
+
+def neighbour_list(p, radius, cs, n_owned=None):
+    """Bin the particles of ``p`` and build their fluid-pair list."""
+    from mpisph.kernels import neighbours
+    n = p["n"]
+    n_owned = n if n_owned is None else n_owned
     nx, ny = int(np.ceil(2.5 / cs)), int(np.ceil(1.7 / cs))
     x0, y0 = -0.3, -0.3
     start = np.zeros(nx * ny + 1, np.int64)
     order = np.zeros(n, np.int64)
-    ids = np.arange(n, dtype=np.int64)
-    kgrid.bin_particles(x, y, ids, n, x0, y0, 1 / cs, 0, nx, ny, start, order)
-    grid = (x0, y0, 1 / cs, 0, nx, ny, start, order)
-    out1 = [np.zeros(n) for _ in range(4)]
-    pairs.continuity_pressure(n, x, y, vx, vy, pr, mass, *grid, h, kernel, support, out1[0], out1[1], out1[2])
-    pairs.artificial_viscosity(n, x, y, vx, vy, rho, snd, mass, *grid, h, kernel, support, 0.05, 0.1,
-                               out1[1], out1[2], out1[3])
-    out2 = [np.zeros(n) for _ in range(4)]
-    nb = np.zeros((n, pairs.NB_FIELDS))
-    pairs.pack_neighbours(n, order, x, y, vx, vy, pr, snd, rho, mass, nb)
-    pairs.pressure_viscosity(n, x, y, vx, vy, rho, pr, snd, nb, order, *grid[:-1], h, kernel, support, 0.05, 0.1,
-                             *out2)
-    for a, b in zip(out1, out2):
-        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(a).max())
-    assert np.abs(out1[3]).max() > 0                # the viscous part was exercised
+    kgrid.bin_particles(p["x"], p["y"], np.arange(n, dtype=np.int64), n, x0, y0, 1 / cs, 0, nx, ny, start, order)
+    nbr = np.zeros((n, 64), np.uint32)
+    count = np.zeros(n, np.uint32)
+    halo = np.zeros(n, np.bool_)
+    top = neighbours.fluid_pairs(n_owned, p["x"], p["y"], order, x0, y0, 1 / cs, 0, nx, ny, start, radius,
+                                 nbr, count, halo)
+    assert top < nbr.shape[1]
+    return nbr, count, halo, (x0, y0, cs, nx, ny, order, start)
+
+
+def test_neighbour_list_holds_every_pair_in_cell_and_id_order():
+    p = block_of_particles()
+    n, radius = p["n"], 0.396
+    n_owned = n - 40                 # the last 40 play the halo
+    nbr, count, halo, (x0, y0, cs, nx, ny, order, start) = neighbour_list(p, radius, cs=0.4, n_owned=n_owned)
+    x, y = p["x"], p["y"]
+    cell = kgrid.cell_codes(x, y, n, x0, y0, 1 / cs, 0, nx, ny)
+    rank = np.empty(n, np.int64)
+    rank[order] = np.arange(n)       # position of each particle in the cell-ordered array
+    for i in range(n_owned):
+        row = nbr[i, :count[i]].astype(np.int64)
+        want = np.flatnonzero((np.hypot(x - x[i], y - y[i]) < radius) & (np.arange(n) != i))
+        assert set(row) == set(want)
+        # the block's columns left to right, each column's cells upward, ids within a cell
+        ix, iy = cell[row] // ny, cell[row] % ny
+        key = ix * 10 ** 6 + rank[row]
+        assert np.all(np.diff(key) > 0), i
+        assert np.all(np.abs(iy - cell[i] % ny) <= 1)
+        assert halo[i] == bool(np.any(row >= n_owned))
+    assert halo[:n_owned].any() and not halo[:n_owned].all()
+
+
+def reference_sums(p, h, kernel, alpha, beta):
+    """E1, E2 (pressure + E4 viscosity) by brute force over all pairs (numpy)."""
+    x, y, vx, vy, rho, pr, snd, mass = (p[k] for k in ("x", "y", "vx", "vy", "rho", "pr", "snd", "mass"))
+    dxm, dym = x[:, None] - x[None, :], y[:, None] - y[None, :]
+    r = np.hypot(dxm, dym)
+    F = np.vectorize(lambda rr: f(rr, h, kernel))(r)
+    np.fill_diagonal(F, 0.0)
+    vr = (vx[:, None] - vx[None, :]) * dxm + (vy[:, None] - vy[None, :]) * dym
+    mu = h * vr / (r ** 2 + 0.01 * h * h)
+    pi = np.where(vr < 0, (-alpha * 0.5 * (snd[:, None] + snd[None, :]) * mu + beta * mu ** 2)
+                  / (0.5 * (rho[:, None] + rho[None, :])), 0.0)
+    c = mass[None, :] * (pr[:, None] + pr[None, :] + pi) * F
+    mu_max = np.where((vr < 0) & (F != 0), -mu, 0.0).max(axis=1)
+    return (mass[None, :] * vr * F).sum(1), -(c * dxm).sum(1), -(c * dym).sum(1), mu_max
+
+
+@pytest.mark.parametrize("kernel", [GAUSSIAN, WENDLAND_C2])
+def test_pair_loops_give_the_brute_force_sums(kernel):
+    """pressure_viscosity over the neighbour list = E1, E2, E4 summed over
+    all pairs (numpy, O(n^2)); continuity_pressure followed by
+    artificial_viscosity = pressure_viscosity (rounding order aside)."""
+    from mpisph.kernels import pairs
+    p = block_of_particles()
+    n, h, alpha, beta = p["n"], 0.12, 0.05, 0.1
+    support = SUPPORT_OVER_H[kernel] * h
+    nbr, count, _, _ = neighbour_list(p, 1.1 * support, cs=1.1 * support)
+    fields = [p[k] for k in ("x", "y", "vx", "vy", "rho", "pr", "snd", "mass")]
+    everyone = np.arange(n, dtype=np.uint32)
+    fused = [np.zeros(n) for _ in range(4)]
+    pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, beta, *fused)
+    for a, b in zip(fused, reference_sums(p, h, kernel, alpha, beta)):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+    split = [np.zeros(n) for _ in range(4)]
+    x, y, vx, vy, rho, pr, snd, mass = fields
+    pairs.continuity_pressure(everyone, n, nbr, count, x, y, vx, vy, pr, mass, h, kernel, support, *split[:3])
+    pairs.artificial_viscosity(everyone, n, nbr, count, x, y, vx, vy, rho, snd, mass, h, kernel, support,
+                               alpha, beta, split[1], split[2], split[3])
+    for a, b in zip(split, fused):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+    assert np.abs(fused[3]).max() > 0                # the viscous part was exercised
+    # a subset of the particles gets exactly the sums it gets in the whole set
+    part = [np.zeros(n) for _ in range(4)]
+    some = everyone[::3].copy()
+    pairs.pressure_viscosity(some, len(some), nbr, count, *fields, h, kernel, support, alpha, beta, *part)
+    for a, b in zip(part, fused):
+        assert np.array_equal(a[some], b[some])
+
+
+def test_exp_neg_is_exp_to_one_ulp():
+    from mpisph.kernels.vmath import exp_neg, power
+    x = -np.concatenate([np.linspace(0.0, 708.0, 200001), np.random.default_rng(1).uniform(0, 12, 20000)])
+    got = np.array([exp_neg(v) for v in x])
+    assert np.max(np.abs(got - np.exp(x)) / np.exp(x)) <= 2.3e-16
+    assert exp_neg(0.0) == 1.0 and 0.0 < exp_neg(-800.0) < 3e-308
+    for t in (0.97, 1.0, 1.013):
+        assert power(t, 7.0, 7) == pytest.approx(t ** 7, rel=4e-16)
+        assert power(t, 2.5, -1) == t ** 2.5
+
+
+def test_lists_grow_rows_that_are_exactly_full():
+    """A row as long as the list width would lose its last entry to the
+    branch-free fill (found on 3 ranks: one particle off after 488 steps):
+    NeighbourLists widens the rows and builds again."""
+    from types import SimpleNamespace
+    from mpisph.lists import NeighbourLists
+    p = block_of_particles()
+    n, radius, cs = p["n"], 0.396, 0.4
+    x, y = p["x"], p["y"]
+    want = [np.flatnonzero((np.hypot(x - x[i], y - y[i]) < radius) & (np.arange(n) != i)) for i in range(n)]
+    widest = max(len(w) for w in want)
+    nx, ny = int(np.ceil(2.5 / cs)), int(np.ceil(1.7 / cs))
+    grid = SimpleNamespace(x0=-0.3, y0=-0.3, inv_cs=1 / cs, col0=0, nx=nx, ny=ny,
+                           cell_start=np.zeros(nx * ny + 1, np.int64))
+    order = np.zeros(n, np.int64)
+    kgrid.bin_particles(x, y, np.arange(n, dtype=np.int64), n, grid.x0, grid.y0, grid.inv_cs, 0, nx, ny,
+                        grid.cell_start, order)
+    lists = NeighbourLists(radius, 0.0)
+    lists.nbr = np.zeros((n, widest), np.uint32)
+    lists.count = np.zeros(n, np.uint32)
+    lists.halo = np.zeros(n, np.bool_)
+    lists.build(SimpleNamespace(n_owned=n, x=x, y=y), grid, order, None, None, None)
+    assert lists.nbr.shape[1] > widest
+    for i in range(n):
+        assert np.array_equal(np.sort(lists.nbr[i, :lists.count[i]]), want[i])

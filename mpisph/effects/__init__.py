@@ -18,7 +18,7 @@ from .base import Effect  # noqa: F401  (re-exported for effect modules)
 from .damping import InitialDamping
 from .density import DensityFilter, HydrostaticReinit
 from .friction import Friction
-from .fused import PressureViscosity
+from .fused import PressureViscosity, WallForces
 from .inflow import Inflow
 from .outflow import Outflow
 from .gravity import Gravity
@@ -34,14 +34,23 @@ def build(scene, fuse=True):
     """Effect objects for exactly the effects the scene names, in its order.
 
     With ``fuse`` (the default), pressure and artificial viscosity share one
-    pair loop when both are named (effects.fused); the sums are the same up
-    to rounding order."""
+    pair loop, and the Lennard-Jones and friction walls one wall pass, when
+    both of a pair are named (effects.fused); the sums are the same up to
+    rounding order."""
     effects = [EFFECTS[name](scene) for name in scene.effects]
-    names = [e.name for e in effects]
-    if fuse and "pressure" in names and "artificial_viscosity" in names:
-        p = effects[names.index("pressure")]
-        v = effects[names.index("artificial_viscosity")]
-        at = min(names.index("pressure"), names.index("artificial_viscosity"))
-        rest = [e for e in effects if e is not p and e is not v]
-        effects = rest[:at] + [PressureViscosity(p, v)] + rest[at:]
+    if fuse:
+        for a, b, cls in (("pressure", "artificial_viscosity", PressureViscosity),
+                          ("lennard_jones_walls", "friction", WallForces)):
+            effects = _fuse(effects, a, b, cls)
     return effects
+
+
+def _fuse(effects, a, b, cls):
+    """``cls(A, B)`` in place of effects A and B (at the first one's position)."""
+    names = [e.name for e in effects]
+    if a not in names or b not in names:
+        return effects
+    ea, eb = effects[names.index(a)], effects[names.index(b)]
+    at = min(names.index(a), names.index(b))
+    rest = [e for e in effects if e is not ea and e is not eb]
+    return rest[:at] + [cls(ea, eb)] + rest[at:]

@@ -15,6 +15,29 @@ class Effect:
         """Interaction radius (m): how far from a particle this effect reads."""
         return 0.0
 
+    def parts(self):
+        """The named effects this object computes: itself, or a fused
+        effect's parts (effects.fused); checkpoints and counters see these."""
+        return (self,)
+
+    def wall_args(self, ctx):
+        """The leading arguments of kernels.walls.wall_forces for this stage:
+        the fluid-wall list, fluid and wall particles, E6 parameters (d0 = 0
+        where the scene has no Lennard-Jones walls)."""
+        f, w, nb, sc = ctx.fluid, ctx.walls, ctx.lists, self.scene
+        ww = sc.walls
+        return (nb.near, len(nb.near), nb.wall_start, nb.wall_nbr, f.x, f.y, f.vx, f.vy, w.x, w.y, w.nx, w.ny,
+                f.mass, sc.r0, ww.d0_m2_s2, ww.p1, ww.p2, ww.r_floor_over_r0 * sc.r0)
+
+    def particle_pass(self, ctx, lo, hi):
+        """Per-particle factors its pair loop reads, on particles [lo, hi):
+        owned ones, then halo ones once the halo has arrived (one RK stage)."""
+
+    def pair_rates(self, ctx, particles):
+        """Add this effect's pair sums for the owned ``particles`` (an index
+        array; a stage may call it twice, for the interior particles and for
+        the boundary ones): the hook of the effects that read neighbours."""
+
     def rates(self, ctx):
         """Add this effect's contribution to the rates (one RK stage)."""
 
@@ -62,7 +85,8 @@ class Effect:
                 setattr(self, k, type(cur)(v))
 
     # Hook names the integrator looks for; an effect overrides those it needs.
-    HOOKS = ("rates", "dt_limit", "begin_step", "owned_pass", "constrain", "end_step")
+    HOOKS = ("particle_pass", "pair_rates", "rates", "dt_limit", "begin_step", "owned_pass", "constrain",
+             "end_step")
 
     def provides(self, hook):
         return getattr(type(self), hook) is not getattr(Effect, hook)

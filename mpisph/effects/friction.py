@@ -8,49 +8,8 @@ particle**, however many wall particles lie within r0, which keeps E17 a
 stress on the particle's wall-facing area rather than one that grows with the
 wall-particle spacing dxc.
 """
-import math
-
-from ..jit import pjit, prange
-from ..kernels.grid import cell_index
+from ..kernels import walls as kwalls
 from .base import Effect, ForceTally
-
-
-@pjit
-def wall_friction(n_owned, x, y, vx, vy, wx, wy, x0, y0, inv_cs, col0, nx, ny, wcell_start, worder,
-                  r0, c_rough, mass, ax, ay):
-    """Adds E17 to (ax, ay); returns the total friction force (N per m of width)
-    on the owned particles and how many of them touch the wall."""
-    r02 = r0 * r0
-    k = c_rough / r0
-    fx = 0.0
-    fy = 0.0
-    touching = 0
-    for i in prange(n_owned):
-        ix, iy = cell_index(x[i], y[i], x0, y0, inv_cs, col0, nx, ny)
-        near = False
-        for jx in range(ix - 1, ix + 2):
-            if near or jx < 0 or jx >= nx:
-                continue
-            for jy in range(iy - 1, iy + 2):
-                if near or jy < 0 or jy >= ny:
-                    continue
-                c = jx * ny + jy
-                for m in range(wcell_start[c], wcell_start[c + 1]):
-                    j = worder[m]
-                    dxw = x[i] - wx[j]
-                    dyw = y[i] - wy[j]
-                    if dxw * dxw + dyw * dyw < r02:
-                        near = True
-                        break
-        if near:
-            speed = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
-            # E17: |a_f| = C_rough |v|^2 / r0, against v
-            ax[i] -= k * speed * vx[i]
-            ay[i] -= k * speed * vy[i]
-            fx -= mass[i] * k * speed * vx[i]
-            fy -= mass[i] * k * speed * vy[i]
-            touching += 1
-    return fx, fy, touching
 
 
 class Friction(Effect):
@@ -74,9 +33,8 @@ class Friction(Effect):
         return self.r0
 
     def rates(self, ctx):
-        f, g, w = ctx.fluid, ctx.grid, ctx.walls
-        fx, fy, n = wall_friction(f.n_owned, f.x, f.y, f.vx, f.vy, w.x, w.y, g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny,
-                      ctx.wall_start, ctx.wall_order, self.r0, self.c_rough, f.mass, f.ax, f.ay)
+        _, _, fx, fy, n = kwalls.wall_forces(*self.wall_args(ctx), self.c_rough, False, True,
+                                             ctx.fluid.ax, ctx.fluid.ay)
         self.tally.add_stage(fx, fy)
         self.touching = n
 

@@ -1,40 +1,80 @@
-"""Pressure and artificial viscosity in one pair loop, when a scene has both.
+"""Effects that share one loop, when a scene has both (not effects a scene names).
 
-Not an effect a scene names: :func:`mpisph.effects.build` puts it in place of
-the two (at the first one's position) so that the neighbour scan, distance
-and kernel gradient of each pair are computed once (kernels.pairs.
-pressure_viscosity).  Each part keeps its own parameters, fields and time-step
-limit; a scene with only one of them runs that effect's own loop.
+:func:`mpisph.effects.build` puts a fused effect in place of its parts (at
+the first one's position), so that their common work is done once:
+
+* :class:`PressureViscosity`: pressure and artificial viscosity in one pair
+  loop (kernels.pairs.pressure_viscosity): the distance and kernel gradient
+  of each pair computed once;
+* :class:`WallForces`: the Lennard-Jones walls and the friction wall in one
+  pass over the fluid-wall pairs (kernels.walls.wall_forces).
+
+Each part keeps its own parameters, state, tallies, counters and time-step
+limit (``parts()``: what checkpoints and counters see); a scene with only
+one of them runs that effect's own loop.
 """
-import numpy as np
-
 from ..kernels import pairs
+from ..kernels import walls as kwalls
 from .base import Effect
 
 
-class PressureViscosity(Effect):
-    def __init__(self, pressure, viscosity):
-        super().__init__(pressure.scene)
-        self.p, self.v = pressure, viscosity
-        self.name = f"{pressure.name}+{viscosity.name}"
-        self.reads = tuple(dict.fromkeys(pressure.reads + viscosity.reads))
-        self.writes = tuple(dict.fromkeys(pressure.writes + viscosity.writes))
-        self.nb = np.zeros((0, pairs.NB_FIELDS))     # packed neighbour rows, reused
+class Fused(Effect):
+    def __init__(self, *parts):
+        super().__init__(parts[0].scene)
+        self._parts = parts
+        self.name = "+".join(p.name for p in parts)
+        self.reads = tuple(dict.fromkeys(f for p in parts for f in p.reads))
+        self.writes = tuple(dict.fromkeys(f for p in parts for f in p.writes))
+        self.reads_walls = any(p.reads_walls for p in parts)
+
+    def parts(self):
+        return self._parts
 
     def radius(self):
-        return max(self.p.radius(), self.v.radius())
+        return max(p.radius() for p in self._parts)
 
-    def rates(self, ctx):
-        f, g, p, v = ctx.fluid, ctx.grid, self.p, self.v
-        p.prepare(ctx)
-        v.prepare(ctx)
-        if len(self.nb) < f.n_total:
-            self.nb = np.zeros((f.capacity, pairs.NB_FIELDS))
-        pairs.pack_neighbours(f.n_total, ctx.order, f.x, f.y, f.vx, f.vy, f.pr, f.c, f.rho, f.mass, self.nb)
-        pairs.pressure_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.pr, f.c, self.nb, ctx.order,
-                                 g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start,
-                                 p.h, p.kernel, p.support, v.alpha, v.beta,
+    def attach(self, sim):
+        for p in self._parts:
+            p.attach(sim)
+
+    def counters(self):
+        out = {}
+        for p in self._parts:
+            out.update(p.counters())
+        return out
+
+
+class PressureViscosity(Fused):
+    def __init__(self, pressure, viscosity):
+        super().__init__(pressure, viscosity)
+        self.p, self.v = pressure, viscosity
+
+    def particle_pass(self, ctx, lo, hi):
+        self.p.particle_pass(ctx, lo, hi)
+        self.v.particle_pass(ctx, lo, hi)
+
+    def pair_rates(self, ctx, particles):
+        f, nb, p, v = ctx.fluid, ctx.lists, self.p, self.v
+        pairs.pressure_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.pr,
+                                 f.c, f.mass, p.h, p.kernel, p.support, v.alpha, v.beta,
                                  f.drho, f.ax, f.ay, f.mu_max)
 
     def dt_limit(self, ctx):
         return self.v.dt_limit(ctx)
+
+
+class WallForces(Fused):
+    def __init__(self, lennard_jones, friction):
+        super().__init__(lennard_jones, friction)
+        self.lj, self.fr = lennard_jones, friction
+
+    def rates(self, ctx):
+        lj_x, lj_y, fr_x, fr_y, n = kwalls.wall_forces(*self.lj.wall_args(ctx), self.fr.c_rough, True, True,
+                                                       ctx.fluid.ax, ctx.fluid.ay)
+        self.lj.tally.add_stage(lj_x, lj_y)
+        self.fr.tally.add_stage(fr_x, fr_y)
+        self.fr.touching = n
+
+    def end_step(self, stepper):
+        self.lj.end_step(stepper)
+        self.fr.end_step(stepper)

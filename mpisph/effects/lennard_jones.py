@@ -1,5 +1,5 @@
 """Lennard-Jones wall particles: E6 repulsion, the walls of the paper."""
-from ..kernels import pairs
+from ..kernels import walls as kwalls
 from .base import Effect, ForceTally
 
 
@@ -8,7 +8,7 @@ class LennardJonesWalls(Effect):
     state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads = ()          # only wall particles, which every rank builds itself
     reads_walls = True
-    writes = ("ax", "ay", "n_wall")
+    writes = ("ax", "ay")
 
     def __init__(self, scene):
         super().__init__(scene)
@@ -26,11 +26,7 @@ class LennardJonesWalls(Effect):
         return self.r0
 
     def rates(self, ctx):
-        f, g, w = ctx.fluid, ctx.grid, ctx.walls
-        fx, fy = pairs.lennard_jones_walls(f.n_owned, f.x, f.y, w.x, w.y, w.nx, w.ny,
-                                  g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.wall_start, ctx.wall_order,
-                                  self.r0, self.d0, self.p1, self.p2, self.r_floor, f.mass,
-                                  f.ax, f.ay, f.n_wall)
+        fx, fy, _, _, _ = kwalls.wall_forces(*self.wall_args(ctx), 0.0, True, False, ctx.fluid.ax, ctx.fluid.ay)
         self.tally.add_stage(fx, fy)
 
     def end_step(self, stepper):

@@ -1,6 +1,7 @@
 """Pressure: E3 Tait equation of state, E1 continuity, pressure term of E2."""
 from ..kernels import integrate, pairs
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
+from ..kernels.vmath import whole_exponent
 from .base import Effect
 
 
@@ -17,19 +18,17 @@ class Pressure(Effect):
         self.rho0 = scene.particles.rho0_kg_m3
         self.gamma = scene.physics.gamma
         self.b = self.rho0 * scene.c_s ** 2 / self.gamma   # E3: B = rho0 c_s^2 / gamma
+        self.gamma_int = whole_exponent(self.gamma)
 
     def radius(self):
         return self.support
 
-    def prepare(self, ctx):
+    def particle_pass(self, ctx, lo, hi):
         f = ctx.fluid
         # E3 on owned and halo particles: the halo carries rho, not p
-        integrate.tait_pressure_factor(f.n_total, f.rho, self.rho0, self.b, self.gamma, f.p, f.pr)
+        integrate.tait_pressure_factor(lo, hi, f.rho, self.rho0, self.b, self.gamma, self.gamma_int, f.p, f.pr)
 
-    def rates(self, ctx):
-        f, g = ctx.fluid, ctx.grid
-        self.prepare(ctx)
-        pairs.continuity_pressure(f.n_owned, f.x, f.y, f.vx, f.vy, f.pr, f.mass,
-                                  g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
-                                  self.h, self.kernel, self.support,
-                                  f.drho, f.ax, f.ay)
+    def pair_rates(self, ctx, particles):
+        f, nb = ctx.fluid, ctx.lists
+        pairs.continuity_pressure(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.pr, f.mass,
+                                  self.h, self.kernel, self.support, f.drho, f.ax, f.ay)

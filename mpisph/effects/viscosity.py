@@ -3,6 +3,7 @@ import numpy as np
 
 from ..kernels import integrate, pairs
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
+from ..kernels.vmath import whole_exponent
 from .base import Effect
 
 
@@ -21,21 +22,21 @@ class ArtificialViscosity(Effect):
         self.c_s = scene.c_s
         self.rho0 = scene.particles.rho0_kg_m3
         self.coef = scene.time.viscous_coef
+        self.c_exp = 0.5 * (self.gamma - 1.0)        # c = c_s (rho / rho0)^((gamma - 1) / 2)
+        self.c_exp_int = whole_exponent(self.c_exp)
 
     def radius(self):
         return self.support
 
-    def prepare(self, ctx):
+    def particle_pass(self, ctx, lo, hi):
         f = ctx.fluid
-        integrate.sound_speed(f.n_total, f.rho, self.rho0, self.c_s, self.gamma, f.c)
+        integrate.sound_speed(lo, hi, f.rho, self.rho0, self.c_s, self.c_exp, self.c_exp_int, f.c)
 
-    def rates(self, ctx):
-        f, g = ctx.fluid, ctx.grid
-        self.prepare(ctx)
-        pairs.artificial_viscosity(f.n_owned, f.x, f.y, f.vx, f.vy, f.rho, f.c, f.mass,
-                                   g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, ctx.cell_start, ctx.order,
-                                   self.h, self.kernel, self.support,
-                                   self.alpha, self.beta, f.ax, f.ay, f.mu_max)
+    def pair_rates(self, ctx, particles):
+        f, nb = ctx.fluid, ctx.lists
+        pairs.artificial_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.c,
+                                   f.mass, self.h, self.kernel, self.support, self.alpha, self.beta,
+                                   f.ax, f.ay, f.mu_max)
 
     def dt_limit(self, ctx):
         # Monaghan's viscous condition: dt <= C h / (c_s + 0.6 (alpha c_s + beta mu_max))

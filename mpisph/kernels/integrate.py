@@ -4,6 +4,7 @@ import math
 import numpy as np
 
 from ..jit import jit, pjit, prange
+from .vmath import power
 
 
 @pjit
@@ -14,19 +15,21 @@ def tait_pressure(n, rho, rho0, b, gamma, p):
 
 
 @pjit
-def tait_pressure_factor(n, rho, rho0, b, gamma, p, pr):
-    """E3 as above, and pr = p / rho^2, the factor of the pressure term of E2."""
-    for i in prange(n):
-        p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
+def tait_pressure_factor(lo, hi, rho, rho0, b, gamma, gamma_int, p, pr):
+    """E3 on particles [lo, hi), and pr = p / rho^2, the factor of the
+    pressure term of E2.  ``gamma_int``: gamma as a whole number (vmath.
+    whole_exponent), so that the power is a few multiplications."""
+    for i in prange(lo, hi):
+        p[i] = b * (power(rho[i] / rho0, gamma, gamma_int) - 1.0)
         pr[i] = p[i] / (rho[i] * rho[i])
 
 
 @pjit
-def sound_speed(n, rho, rho0, c_s, gamma, c):
-    """Local Tait sound speed c = c_s (rho/rho0)^((gamma-1)/2)."""
-    e = 0.5 * (gamma - 1.0)
-    for i in prange(n):
-        c[i] = c_s * (rho[i] / rho0) ** e
+def sound_speed(lo, hi, rho, rho0, c_s, e, e_int, c):
+    """Local Tait sound speed c = c_s (rho/rho0)^e, e = (gamma - 1) / 2, on
+    particles [lo, hi) (``e_int``: e as a whole number, or -1)."""
+    for i in prange(lo, hi):
+        c[i] = c_s * power(rho[i] / rho0, e, e_int)
 
 
 @jit

@@ -14,6 +14,7 @@ and predicts perfectly):
 import math
 
 from ..jit import jit
+from .vmath import exp_neg
 
 GAUSSIAN = 0
 WENDLAND_C2 = 1
@@ -52,14 +53,15 @@ def f(r, h, kernel):
     return -35.0 / (4.0 * math.pi * h * h * h * h) * t * t * t
 
 
-@jit
+@jit(error_model="numpy")       # no division check: it is inlined into vectorised loops
 def f_r2(r2, h, kernel):
-    """F as a function of r^2 (the pair loops' form): the Gaussian needs no
-    square root, exp(-r^2/h^2) directly.  Same values as :func:`f` to
+    """F as a function of r^2, the pair loops' form: branch-free and
+    vectorisable (the Gaussian through :func:`vmath.exp_neg`, no square
+    root; Wendland C2 with its square root).  Same values as :func:`f` to
     rounding; zero beyond the support."""
     h2 = h * h
     if kernel == GAUSSIAN:
-        if r2 >= 9.0 * h2:
-            return 0.0
-        return -2.0 / (math.pi * h2 * h2) * math.exp(-r2 * (1.0 / h2))
-    return f(math.sqrt(r2), h, kernel)
+        v = -2.0 / (math.pi * h2 * h2) * exp_neg(-r2 * (1.0 / h2))
+        return v if r2 < 9.0 * h2 else 0.0
+    t = max(1.0 - 0.5 * math.sqrt(r2) / h, 0.0)
+    return -35.0 / (4.0 * math.pi * h2 * h2) * t * t * t

@@ -1,0 +1,52 @@
+"""The one cost model: what a scene costs to run, from rates the benchmark measured.
+
+``mpisph check`` prints :func:`estimate` of a scene; ``mpisph design``
+prices its 400 m and 1500 m channels by building the channel scene it would
+write and calling :func:`estimate` on it, so that the two always agree.
+
+The rates are particle-steps per second on one core, measured by
+``scripts/bench.py`` on the 100 k-particle channel (docs/performance.md
+gives the run, its date and machine).  The machines are shared and noisy
+(+-25 % between runs); the figures here are that run's.  Between measured
+h/dx the rate scales as (h_ref / h)^2, the pair count's dependence.
+"""
+import math
+
+from . import geometry
+
+# (kernel, h/dx) -> particle-steps/s on 1 core (1 rank x 1 thread), and the
+# 2 ranks x 1 thread speed-up, from one run of
+#   scripts/bench.py --cases channel --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5
+RATES_1CORE = {("gaussian", 1.2): 0.38e6, ("gaussian", 1.5): 0.38e6 * (1.2 / 1.5) ** 2,
+               ("wendland_c2", 1.2): 0.9e6, ("wendland_c2", 1.5): 0.9e6 * (1.2 / 1.5) ** 2}
+SPEEDUP_2RANKS = 1.9
+RATES_MEASURED = "2026-12-14, Xeon (docs/performance.md)"
+
+
+def rate_1core(kernel, h_over_dx):
+    """Particle-steps/s on one core for this kernel and h/dx."""
+    measured = sorted(h for k, h in RATES_1CORE if k == kernel)
+    if not measured:
+        raise KeyError(f"no measured rate for kernel {kernel!r}")
+    ref = min(measured, key=lambda h: abs(h - h_over_dx))
+    return RATES_1CORE[(kernel, ref)] * (ref / h_over_dx) ** 2
+
+
+def estimate(scene):
+    """Particle counts, h, c_s, first dt, memory and cost of a scene, without running it."""
+    p = scene.particles
+    n_fluid = sum(max(1, round((b.x_max_m - b.x_min_m) / p.dx_m)) * max(1, round((b.y_max_m - b.y_min_m) / p.dx_m))
+                  for b in scene.fluid)
+    walls = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m) if scene.walls.segments else None
+    n_wall = walls.n if walls is not None else 0
+    if "inflow" in scene.effects:
+        # a channel that fills: count it full, from the inlet to the outlet at the inflow depth
+        end = min(scene.outflow.x_m, scene.domain.x_max_m)
+        n_fluid = max(n_fluid, int((end - scene.inflow.x_m) * scene.inflow.depth_m / p.dx_m ** 2))
+    dt = min(scene.time.dt_max_s, scene.time.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s))
+    steps = int(math.ceil(scene.time.end_s / dt))
+    rate = rate_1core(p.kernel, p.h_over_dx)
+    seconds = float(n_fluid) * steps / rate
+    return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
+                memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0, particle_steps=float(n_fluid) * steps,
+                rate_1core=rate, est_seconds_1core=seconds, est_seconds_2ranks=seconds / SPEEDUP_2RANKS)

@@ -1,0 +1,111 @@
+"""Neighbour lists, built once per step from the cell lists (Verlet lists).
+
+The one neighbour scan of the code: :func:`block` gives the 3 x 3 cells
+around a particle, and the two builders below walk them; every pair loop
+then reads its neighbours from a list instead of scanning cells again at
+each Runge-Kutta stage.
+
+* Fluid pairs (:func:`fluid_pairs`): row i of ``nbr`` holds, in its first
+  ``count[i]`` entries, the local index j (owned or halo) of every fluid
+  particle within ``radius`` of owned particle i, j != i.
+* Fluid-wall pairs (:func:`wall_counts`, :func:`wall_pairs`): for the owned
+  particles that have a wall particle within ``radius``, the wall particles'
+  local indices.
+
+Order: the block's columns left to right, each column's three cells upward
+as one contiguous range of the cell-ordered ``order`` array, and particles
+within a cell by global id (kernels.grid): the sequence of particles in a
+list, hence the order of every pair sum, is the same whatever the
+decomposition.
+
+A list stays valid for the three stages of a step when ``radius`` is the
+interaction radius plus a skin and no pair closes by more than the skin
+during the step (the stepper limits dt so that no particle moves more than
+a quarter of it); the pair loops test the true distance at every stage.
+"""
+from ..jit import jit, pjit, prange
+from .grid import cell_index
+
+
+@jit
+def block(x, y, x0, y0, inv_cs, col0, nx, ny):
+    """(jx_lo, jx_hi, jy_lo, jy_hi): the columns and rows, inclusive and
+    clamped to the grid, of the 3 x 3 cells around the point (x, y)."""
+    ix, iy = cell_index(x, y, x0, y0, inv_cs, col0, nx, ny)
+    return max(ix - 1, 0), min(ix + 1, nx - 1), max(iy - 1, 0), min(iy + 1, ny - 1)
+
+
+@pjit
+def fluid_pairs(n_owned, x, y, order, x0, y0, inv_cs, col0, nx, ny, cell_start, radius, nbr, count, halo):
+    """Fill ``nbr[i, :count[i]]`` for the owned particles; returns the largest count.
+
+    A row holds at most ``nbr.shape[1]`` entries, and it is complete only if
+    its count is below that (the branch-free fill writes every candidate at
+    min(count, width - 1)): when the largest count reaches the width the
+    caller grows ``nbr`` and builds again.  ``halo[i]`` = 1 when the list of i holds a halo particle
+    (index >= n_owned): i is then a boundary particle, whose sums must wait
+    for the halo exchange.
+    """
+    r2max = radius * radius
+    width = nbr.shape[1]
+    for i in prange(n_owned):
+        xi = x[i]
+        yi = y[i]
+        jx_lo, jx_hi, jy_lo, jy_hi = block(xi, yi, x0, y0, inv_cs, col0, nx, ny)
+        c = 0
+        far = 0
+        for jx in range(jx_lo, jx_hi + 1):
+            for k in range(cell_start[jx * ny + jy_lo], cell_start[jx * ny + jy_hi + 1]):
+                j = order[k]
+                dx = xi - x[j]
+                dy = yi - y[j]
+                near = dx * dx + dy * dy < r2max and j != i
+                # branch-free: always write, advance only past a neighbour
+                nbr[i, min(c, width - 1)] = j
+                c += near
+                far |= near and j >= n_owned
+        count[i] = c
+        halo[i] = far
+    top = 0
+    for i in range(n_owned):
+        top = max(top, count[i])
+    return top
+
+
+@pjit
+def wall_counts(n_owned, x, y, wx, wy, x0, y0, inv_cs, col0, nx, ny, wcell_start, worder, radius, count):
+    """``count[i]``: wall particles within ``radius`` of owned particle i."""
+    r2max = radius * radius
+    for i in prange(n_owned):
+        xi = x[i]
+        yi = y[i]
+        jx_lo, jx_hi, jy_lo, jy_hi = block(xi, yi, x0, y0, inv_cs, col0, nx, ny)
+        c = 0
+        for jx in range(jx_lo, jx_hi + 1):
+            for k in range(wcell_start[jx * ny + jy_lo], wcell_start[jx * ny + jy_hi + 1]):
+                j = worder[k]
+                dx = xi - wx[j]
+                dy = yi - wy[j]
+                c += dx * dx + dy * dy < r2max
+        count[i] = c
+
+
+@pjit
+def wall_pairs(near, n_near, x, y, wx, wy, x0, y0, inv_cs, col0, nx, ny, wcell_start, worder, radius, start, wnbr):
+    """``wnbr[start[s]:start[s + 1]]``: the wall particles within ``radius``
+    of owned particle ``near[s]`` (the counts of :func:`wall_counts`, summed)."""
+    r2max = radius * radius
+    for s in prange(n_near):
+        i = near[s]
+        xi = x[i]
+        yi = y[i]
+        jx_lo, jx_hi, jy_lo, jy_hi = block(xi, yi, x0, y0, inv_cs, col0, nx, ny)
+        m = start[s]
+        for jx in range(jx_lo, jx_hi + 1):
+            for k in range(wcell_start[jx * ny + jy_lo], wcell_start[jx * ny + jy_hi + 1]):
+                j = worder[k]
+                dx = xi - wx[j]
+                dy = yi - wy[j]
+                if dx * dx + dy * dy < r2max:
+                    wnbr[m] = j
+                    m += 1

@@ -1,0 +1,99 @@
+"""Elementary functions that LLVM can vectorise inside a pair loop.
+
+``math.exp`` in a numba loop is a call to libm, which stops the loop
+vectoriser (numba 0.68's llvmlite has no SVML: ``numba -s`` reports "SVML
+Operational: False" on this project's machines).  :func:`exp_neg` is exp
+written as arithmetic: Cody-Waite reduction by ln 2 and a degree-13 Taylor
+polynomial on |r| <= ln(2)/2, the power of two put together in the exponent
+bits.  Its relative error against ``numpy.exp`` is at most 2.3e-16 (one
+unit in the last place) on [-700, 0] (tests/test_kernels.py).
+
+It is compiled with ``fastmath={"contract"}`` only: reassociation would
+undo the reduction's ``k ln2_hi + k ln2_lo`` split.  A pair loop compiled
+with wider flags inlines it with its own flags kept.
+"""
+import math
+
+import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+from ..jit import jit
+
+LOG2E = 1.4426950408889634
+LN2_HI = 0.6931471803691238        # ln 2 to 32 bits, so k ln2_hi is exact for |k| < 2^20
+LN2_LO = 1.9082149292705877e-10    # ln 2 - LN2_HI
+SHIFT = 6755399441055744.0         # 1.5 * 2^52: k + SHIFT holds the integer k in its low bits
+# 1 / n! for n = 13 .. 0, the Taylor coefficients of exp
+TAYLOR = tuple(1.0 / math.factorial(n) for n in range(13, -1, -1))
+
+
+@intrinsic
+def f64_as_i64(typingctx, x):
+    """The bits of a float64 as an int64 (no conversion).  For x >= 0 (and
+    NaN) the integers are in the order of the values, so a maximum of
+    non-negative floats can be taken on their bits: an integer max reduction,
+    which LLVM vectorises without the nnan flag a float max needs."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def i64_as_f64(typingctx, i):
+    """An int64's bits read as a float64 (no conversion)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+C13, C12, C11, C10, C9, C8, C7, C6, C5, C4, C3, C2, C1, C0 = TAYLOR
+
+
+@jit(fastmath={"contract"})
+def exp_neg(x):
+    """exp(x) for -708 <= x <= 0, branch-free, to 1 ulp (below -708: positive, under 3e-308)."""
+    k = np.floor(x * LOG2E + 0.5)
+    r = x - k * LN2_HI
+    r = r - k * LN2_LO
+    p = C13
+    p = p * r + C12
+    p = p * r + C11
+    p = p * r + C10
+    p = p * r + C9
+    p = p * r + C8
+    p = p * r + C7
+    p = p * r + C6
+    p = p * r + C5
+    p = p * r + C4
+    p = p * r + C3
+    p = p * r + C2
+    p = p * r + C1
+    p = p * r + C0
+    # 2^k: k + SHIFT is exact and holds k in its low bits; clamp so that the
+    # exponent field stays valid (2^-1022 times p underflows to about 0)
+    kb = f64_as_i64(max(k, -1022.0) + SHIFT) - f64_as_i64(SHIFT)
+    return p * i64_as_f64((kb + 1023) << 52)
+
+
+@jit
+def power(t, e, e_int):
+    """t ** e, by repeated multiplication when e is a small whole number
+    (``e_int`` = e as an int, or -1): vectorisable and exact to rounding."""
+    if e_int < 0:
+        return t ** e
+    out = 1.0
+    b = t
+    n = e_int
+    while n > 0:
+        if n & 1:
+            out *= b
+        b *= b
+        n >>= 1
+    return out
+
+
+def whole_exponent(e):
+    """``e`` as an int for :func:`power` when it is a whole number in [0, 64], else -1."""
+    return int(e) if float(e).is_integer() and 0 <= e <= 64 else -1

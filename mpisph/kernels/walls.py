@@ -1,0 +1,83 @@
+"""The wall pass: E6 Lennard-Jones repulsion and E17 friction, one loop.
+
+Both act on the fluid particles that have wall particles within r0, and read
+the same wall neighbours (the step's fluid-wall list, kernels.neighbours):
+:func:`wall_forces` evaluates either or both in one pass over them.
+"""
+import math
+
+from ..jit import pjit, prange
+
+
+@pjit
+def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
+                r0, d0, p1, p2, r_floor, c_rough, lj, friction, ax, ay):
+    """Add E6 (when ``lj``) and E17 (when ``friction``) to (ax, ay) of the owned
+    particles ``near[:n_near]``, whose wall neighbours (within r0 plus the
+    list's skin) are ``wnbr[start[s]:start[s + 1]]``.
+
+    E6: f(r) = d0 ((r0/r)^p1 - (r0/r)^p2) r_vec / r^2 for r < r0, r_vec from
+    the wall particle to the fluid particle.  Guard against the singularity:
+    the force is evaluated at max(r, r_floor), so it stays finite and keeps
+    growing as the particle approaches, up to the value at r_floor; where r is
+    below 1e-9 r0 the direction r_vec / r is undefined and the wall particle's
+    unit normal (pointing into the fluid) is used instead.
+
+    E17: a particle with at least one wall particle within r0 gets
+    a_f = -(C_rough / r0) |v| v, once (mpisph.effects.friction says why).
+
+    Returns (E6 force x, y; E17 force x, y) on these particles (N per metre
+    of width: the walls' reaction, for the stress balance E7) and the number
+    of particles that felt friction.
+    """
+    r02 = r0 * r0
+    tiny = 1e-9 * r0
+    k_f = c_rough / r0
+    lj_x = 0.0
+    lj_y = 0.0
+    fr_x = 0.0
+    fr_y = 0.0
+    touching = 0
+    for s in prange(n_near):
+        i = near[s]
+        xi = x[i]
+        yi = y[i]
+        s_ax = 0.0
+        s_ay = 0.0
+        cnt = 0
+        for m in range(start[s], start[s + 1]):
+            j = wnbr[m]
+            x_ij = xi - wx[j]
+            y_ij = yi - wy[j]
+            r2 = x_ij * x_ij + y_ij * y_ij
+            if r2 >= r02:
+                continue
+            cnt += 1
+            if lj:
+                r = math.sqrt(r2)
+                if r < tiny:
+                    ux = wnx[j]
+                    uy = wny[j]
+                else:
+                    ux = x_ij / r
+                    uy = y_ij / r
+                re = r if r > r_floor else r_floor
+                q = r0 / re
+                mag = d0 * (q ** p1 - q ** p2) / re
+                s_ax += mag * ux
+                s_ay += mag * uy
+        ax[i] += s_ax
+        ay[i] += s_ay
+        lj_x += mass[i] * s_ax
+        lj_y += mass[i] * s_ay
+        if friction and cnt > 0:
+            speed = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
+            # E17: |a_f| = C_rough |v|^2 / r0, against v
+            f_x = -k_f * speed * vx[i]
+            f_y = -k_f * speed * vy[i]
+            ax[i] += f_x
+            ay[i] += f_y
+            fr_x += mass[i] * f_x
+            fr_y += mass[i] * f_y
+            touching += 1
+    return lj_x, lj_y, fr_x, fr_y, touching
