@@ -44,8 +44,8 @@ class NeighbourLists:
             args = (n, fluid.x, fluid.y, order, g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, g.cell_start,
                     self.fluid_radius)
             top = neighbours.fluid_pairs(*args, self.nbr, self.count, self.halo)
-            # the branch-free build writes each candidate at min(count, width - 1): a row
-            # is complete only while it has a spare slot
+            # the branch-free build writes each candidate at the next free slot: a
+            # row is complete only while it has a spare one
             if top >= self.nbr.shape[1]:         # a row overflowed: widen them all, build again
                 width = -(-int(1.25 * top + 1) // ROW_ALIGN) * ROW_ALIGN
                 self.nbr = np.zeros((len(self.count), width), np.uint32)

@@ -97,14 +97,25 @@ class Stepper:
         self.set_bounds()
 
     def set_bounds(self):
-        """(Re)build the local grid and the wall lists after the slab bounds change."""
+        """(Re)build the local grids and bin the walls after the slab bounds change.
+
+        Two grids: the decomposition's cells (the reordering, the density
+        filter and re-initialisation) and the neighbour lists' cells, half
+        the halo width on a side, so that the 5 x 5 cells around a particle
+        hold every particle within the halo width (the lists' radius is at
+        most that) with fewer candidates than 3 x 3 cells of the width."""
         d, dom = self.decomp, self.scene.domain
-        ny = max(1, int(math.ceil((dom.y_max_m - dom.y_min_m) / d.cs)))
+        height = dom.y_max_m - dom.y_min_m
+        ny = max(1, int(math.ceil(height / d.cs)))
         self.grid = Grid(d.x0, d.grid_col_lo, dom.y_min_m, d.cs, d.grid_ncols, ny)
+        ls = 0.5 * d.width
+        col0 = int(math.floor((d.x_lo - d.width - d.x0) / ls)) - 1
+        ncols = int(math.ceil((d.x_hi - d.x_lo + 2 * d.width) / ls)) + 3
+        self.list_grid = Grid(d.x0, col0, dom.y_min_m, ls, ncols, max(1, int(math.ceil(height / ls))))
         self.walls = d.select_walls(self.walls_global)
-        self.wall_start = np.zeros(self.grid.nx * self.grid.ny + 1, np.int64)
+        g = self.list_grid
+        self.wall_start = np.zeros(g.nx * g.ny + 1, np.int64)
         self.wall_order = np.zeros(self.walls.n, np.int64)
-        g = self.grid
         kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
                             g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, self.wall_start, self.wall_order)
         self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order, self.lists)
@@ -146,8 +157,8 @@ class Stepper:
         f, ctx = self.fluid, self.ctx
         if len(ctx.order) < f.n_total:
             ctx.order = np.zeros(f.capacity, np.int64)
-        self.grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
-        self.lists.build(f, self.grid, ctx.order, self.walls, self.wall_start, self.wall_order)
+        self.list_grid.bin(f.x, f.y, f.id, f.n_total, ctx.order)
+        self.lists.build(f, self.list_grid, ctx.order, self.walls, self.wall_start, self.wall_order)
 
     def evaluate(self, stage=0):
         """Rates of all active effects for the current positions (one stage).

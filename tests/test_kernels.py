@@ -147,7 +147,7 @@ def test_neighbour_list_holds_every_pair_in_cell_and_id_order():
     p = block_of_particles()
     n, radius = p["n"], 0.396
     n_owned = n - 40                 # the last 40 play the halo
-    nbr, count, halo, (x0, y0, cs, nx, ny, order, start) = neighbour_list(p, radius, cs=0.4, n_owned=n_owned)
+    nbr, count, halo, (x0, y0, cs, nx, ny, order, start) = neighbour_list(p, radius, cs=radius / 2, n_owned=n_owned)
     x, y = p["x"], p["y"]
     cell = kgrid.cell_codes(x, y, n, x0, y0, 1 / cs, 0, nx, ny)
     rank = np.empty(n, np.int64)
@@ -160,7 +160,7 @@ def test_neighbour_list_holds_every_pair_in_cell_and_id_order():
         ix, iy = cell[row] // ny, cell[row] % ny
         key = ix * 10 ** 6 + rank[row]
         assert np.all(np.diff(key) > 0), i
-        assert np.all(np.abs(iy - cell[i] % ny) <= 1)
+        assert np.all(np.abs(iy - cell[i] % ny) <= 2) and np.all(np.abs(ix - cell[i] // ny) <= 2)
         assert halo[i] == bool(np.any(row >= n_owned))
     assert halo[:n_owned].any() and not halo[:n_owned].all()
 
@@ -190,7 +190,7 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     p = block_of_particles()
     n, h, alpha, beta = p["n"], 0.12, 0.05, 0.1
     support = SUPPORT_OVER_H[kernel] * h
-    nbr, count, _, _ = neighbour_list(p, 1.1 * support, cs=1.1 * support)
+    nbr, count, _, _ = neighbour_list(p, 1.1 * support, cs=0.55 * support)
     fields = [p[k] for k in ("x", "y", "vx", "vy", "rho", "pr", "snd", "mass")]
     everyone = np.arange(n, dtype=np.uint32)
     fused = [np.zeros(n) for _ in range(4)]
@@ -231,7 +231,7 @@ def test_lists_grow_rows_that_are_exactly_full():
     from types import SimpleNamespace
     from mpisph.lists import NeighbourLists
     p = block_of_particles()
-    n, radius, cs = p["n"], 0.396, 0.4
+    n, radius, cs = p["n"], 0.396, 0.198
     x, y = p["x"], p["y"]
     want = [np.flatnonzero((np.hypot(x - x[i], y - y[i]) < radius) & (np.arange(n) != i)) for i in range(n)]
     widest = max(len(w) for w in want)

@@ -1,9 +1,10 @@
 """Neighbour lists, built once per step from the cell lists (Verlet lists).
 
-The one neighbour scan of the code: :func:`block` gives the 3 x 3 cells
-around a particle, and the two builders below walk them; every pair loop
-then reads its neighbours from a list instead of scanning cells again at
-each Runge-Kutta stage.
+The one neighbour scan of the code: :func:`block` gives the 5 x 5 cells
+around a particle in the lists' grid (cells of half the halo width, see
+mpisph.step), and the two builders below walk them; every pair loop then
+reads its neighbours from a list instead of scanning cells again at each
+Runge-Kutta stage.
 
 * Fluid pairs (:func:`fluid_pairs`): row i of ``nbr`` holds, in its first
   ``count[i]`` entries, the local index j (owned or halo) of every fluid
@@ -12,7 +13,7 @@ each Runge-Kutta stage.
   particles that have a wall particle within ``radius``, the wall particles'
   local indices.
 
-Order: the block's columns left to right, each column's three cells upward
+Order: the block's columns left to right, each column's five cells upward
 as one contiguous range of the cell-ordered ``order`` array, and particles
 within a cell by global id (kernels.grid): the sequence of particles in a
 list, hence the order of every pair sum, is the same whatever the
@@ -27,24 +28,27 @@ from ..jit import jit, pjit, prange
 from .grid import cell_index
 
 
+REACH = 2      # cells on each side: radius <= 2 cells of the lists' grid
+
+
 @jit
 def block(x, y, x0, y0, inv_cs, col0, nx, ny):
     """(jx_lo, jx_hi, jy_lo, jy_hi): the columns and rows, inclusive and
-    clamped to the grid, of the 3 x 3 cells around the point (x, y)."""
+    clamped to the grid, of the 5 x 5 cells around the point (x, y).  Any
+    particle within 2 cell sizes of it lies there (clamping is monotone)."""
     ix, iy = cell_index(x, y, x0, y0, inv_cs, col0, nx, ny)
-    return max(ix - 1, 0), min(ix + 1, nx - 1), max(iy - 1, 0), min(iy + 1, ny - 1)
+    return max(ix - REACH, 0), min(ix + REACH, nx - 1), max(iy - REACH, 0), min(iy + REACH, ny - 1)
 
 
 @pjit
 def fluid_pairs(n_owned, x, y, order, x0, y0, inv_cs, col0, nx, ny, cell_start, radius, nbr, count, halo):
     """Fill ``nbr[i, :count[i]]`` for the owned particles; returns the largest count.
 
-    A row holds at most ``nbr.shape[1]`` entries, and it is complete only if
-    its count is below that (the branch-free fill writes every candidate at
-    min(count, width - 1)): when the largest count reaches the width the
-    caller grows ``nbr`` and builds again.  ``halo[i]`` = 1 when the list of i holds a halo particle
-    (index >= n_owned): i is then a boundary particle, whose sums must wait
-    for the halo exchange.
+    ``radius`` must not exceed 2 cell sizes.  A row holds at most
+    ``nbr.shape[1]`` entries: when the largest count reaches that, the caller
+    grows ``nbr`` and builds again.  ``halo[i]`` = True when the list of i
+    holds a halo particle (index >= n_owned): i is then a boundary
+    particle, whose sums must wait for the halo exchange.
     """
     r2max = radius * radius
     width = nbr.shape[1]
@@ -53,18 +57,19 @@ def fluid_pairs(n_owned, x, y, order, x0, y0, inv_cs, col0, nx, ny, cell_start, 
         yi = y[i]
         jx_lo, jx_hi, jy_lo, jy_hi = block(xi, yi, x0, y0, inv_cs, col0, nx, ny)
         c = 0
-        far = 0
         for jx in range(jx_lo, jx_hi + 1):
             for k in range(cell_start[jx * ny + jy_lo], cell_start[jx * ny + jy_hi + 1]):
                 j = order[k]
                 dx = xi - x[j]
                 dy = yi - y[j]
-                near = dx * dx + dy * dy < r2max and j != i
-                # branch-free: always write, advance only past a neighbour
-                nbr[i, min(c, width - 1)] = j
-                c += near
-                far |= near and j >= n_owned
+                # branch-free: write every candidate, advance past a neighbour only
+                if c < width:
+                    nbr[i, c] = j
+                c += (dx * dx + dy * dy < r2max) & (j != i)
         count[i] = c
+        far = False
+        for m in range(min(c, width)):
+            far |= nbr[i, m] >= n_owned
         halo[i] = far
     top = 0
     for i in range(n_owned):
