@@ -350,7 +350,8 @@ def main():
     for spec in ladders(args.ladders, args.quick):
         cmd = [sys.executable, __file__, "--one", json.dumps(spec)]
         if spec["case"] == "reach" and args.ranks_reach > 1:
-            cmd = ["mpiexec", "-n", str(args.ranks_reach), sys.executable, "-m", "mpi4py"] + cmd[1:]
+            from mpisph import launch
+            cmd = [launch.mpiexec(), "-n", str(args.ranks_reach), sys.executable, "-m", "mpi4py"] + cmd[1:]
         run_env = env if spec.get("simd", True) else dict(
             env, MPISPH_SIMD="0", NUMBA_CACHE_DIR=str(ROOT / "runs" / "numba-cache-scalar"))
         p = subprocess.run(cmd, capture_output=True, text=True, env=run_env)

@@ -167,7 +167,8 @@ def measure(tree, config, case, n, steps, kernel, h_over_dx, variant=None):
            "--steps", str(steps), "--kernels", kernel, "--cases", case, "--h-over-dx", str(h_over_dx),
            "--json", str(out)] + (["--variant", variant] if variant else [])
     if ranks > 1:
-        cmd = ["mpiexec", "-n", str(ranks), sys.executable, "-m", "mpi4py"] + cmd[1:]
+        from mpisph import launch
+        cmd = [launch.mpiexec(), "-n", str(ranks), sys.executable, "-m", "mpi4py"] + cmd[1:]
     try:
         subprocess.run(cmd, check=True, env=env, cwd=tree)
         return json.loads(out.read_text())

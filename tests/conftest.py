@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from mpisph.launch import mpiexec
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
 REFERENCE = CASES / "reference"
@@ -67,7 +69,7 @@ def mpirun(nranks, args, timeout=240, env=None):
               "HYDRA_LAUNCHER": e.get("HYDRA_LAUNCHER", "fork"), "MPIEXEC_TIMEOUT": str(timeout)})
     if env:
         e.update(env)
-    cmd = ["mpiexec", "-n", str(nranks), PY, "-m", "mpi4py"] + [str(a) for a in args]
+    cmd = [mpiexec(), "-n", str(nranks), PY, "-m", "mpi4py"] + [str(a) for a in args]
     what = f"mpiexec -n {nranks} " + " ".join(Path(str(a)).name for a in args[:3])
     try:
         # MPIEXEC_TIMEOUT ends a hung job; 30 s later the subprocess limit is the backstop

@@ -120,3 +120,13 @@ def test_exception_on_one_rank_stops_all_quickly(tmp_path):
     assert r.returncode != 0
     assert "deliberate failure on rank 1" in r.stderr + r.stdout
     assert time.time() - t0 < 45
+
+
+def test_the_launcher_starts_one_world():
+    """The tests' launcher (mpisph.launch: the venv's MPICH launcher, written
+    by the set-up) starts ranks that see each other: with another MPI's
+    mpiexec each would be a world of one."""
+    r = mpirun(2, ["-c", "from mpi4py import MPI; print(MPI.COMM_WORLD.size, MPI.Get_library_version().split()[0])"],
+               timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["2", "MPICH", "2", "MPICH"], r.stdout

@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-from conftest import ROOT, mpirun, record_margin
+from conftest import ROOT, mpiexec, mpirun, record_margin
 
 SCENE = ROOT / "tests" / "channel_tiny.toml"
 NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude")
@@ -65,7 +65,7 @@ def test_profiles_describe_the_flow(runs):
 
 def test_killed_run_keeps_its_records(tmp_path):
     env = dict(os.environ, NUMBA_NUM_THREADS="1", UCX_TLS="tcp,sm,self", HYDRA_LAUNCHER="fork")
-    proc = subprocess.Popen(["mpiexec", "-n", "2", sys.executable, "-m", "mpi4py", "-m", "mpisph", "run", SCENE,
+    proc = subprocess.Popen([mpiexec(), "-n", "2", sys.executable, "-m", "mpi4py", "-m", "mpisph", "run", SCENE,
                              "--out", tmp_path / "k"], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, start_new_session=True)
     path = tmp_path / "k" / "profiles.h5"
