@@ -123,7 +123,7 @@ class SlabDecomposition:
         self.period = self.ncols * self.cs
         self.halo_cols = int(np.ceil(self.width / self.cs))
         if self.periodic and self.period < 2 * self.width:
-            raise ValueError(f"periodic length {self.period:.3g} m is shorter than twice the halo width "
+            raise slabs.DecompositionError(f"periodic length {self.period:.3g} m is shorter than twice the halo width "
                              f"{self.width:.3g} m")
         r, s = self.rank, self.size
         if self.periodic:

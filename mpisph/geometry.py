@@ -1,11 +1,16 @@
 """Initial particles: wall particles along segments, fluid blocks on a lattice.
 
-Every rank builds the same global lists (ids are positions in them, so they
-do not depend on the rank count) and keeps what its slab needs.
+A fluid particle's id follows from its block and lattice index (block b's
+ids start after the particles of blocks 0 .. b-1; within a block, lattice
+column ix and row iy give ix ny + iy), so a rank builds exactly the lattice
+columns of its slab (:func:`fluid_blocks` with ``x_lo``, ``x_hi``) and the
+ids do not depend on the rank count; :func:`lattice_column_counts` gives the
+load per cell column that the slab bounds are chosen from without building
+any particle.  Wall particles are few (one row per segment) and every rank
+builds them all, numbered in segment order.
 """
 import numpy as np
 
-from .kernels.integrate import tait_density
 from .particles import Walls
 
 
@@ -13,25 +18,40 @@ def wall_particles(segments, dxc):
     """Wall particles every ~dxc along each segment, with the segment's unit
     normal pointing to the fluid side (the left going from (x0, y0) to (x1, y1)).
     Points shared by two segments (corners) are kept once."""
-    xs, ys, nxs, nys = [], [], [], []
-    seen = set()
+    parts = []
     for x0, y0, x1, y1 in segments:
         length = np.hypot(x1 - x0, y1 - y0)
-        n = max(1, int(round(length / dxc)))
-        t = np.linspace(0.0, 1.0, n + 1)
+        t = np.linspace(0.0, 1.0, max(1, int(round(length / dxc))) + 1)
         nx, ny = -(y1 - y0) / length, (x1 - x0) / length
-        for tk in t:
-            px, py = x0 + tk * (x1 - x0), y0 + tk * (y1 - y0)
-            key = (round(px / dxc * 1e6), round(py / dxc * 1e6))
-            if key in seen:
-                continue
-            seen.add(key)
-            xs.append(px); ys.append(py); nxs.append(nx); nys.append(ny)
-    return Walls(np.array(xs), np.array(ys), np.array(nxs), np.array(nys), np.arange(len(xs), dtype=np.int64))
+        parts.append(np.stack([x0 + t * (x1 - x0), y0 + t * (y1 - y0), np.full_like(t, nx), np.full_like(t, ny)], 1))
+    rows = np.concatenate(parts) if parts else np.zeros((0, 4))
+    # a point within 1e-6 dxc of an earlier one (a corner) is kept once, the first time
+    keys = np.round(rows[:, :2] / dxc * 1e6).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    rows = rows[np.sort(first)]
+    return Walls(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], np.arange(len(rows), dtype=np.int64))
 
 
-def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity):
-    """Fluid particles at the centres of a dx lattice filling each block.
+def _lattice(b, dx):
+    """(nx, ny) of a block's dx lattice."""
+    return max(1, int(round((b.x_max_m - b.x_min_m) / dx))), max(1, int(round((b.y_max_m - b.y_min_m) / dx)))
+
+
+def lattice_column_counts(blocks, dx, x0, cell, ncols):
+    """Fluid particles per cell column of the global grid (columns clamped),
+    from the blocks' lattices alone: the load the first slab bounds follow."""
+    counts = np.zeros(ncols)
+    for b in blocks:
+        nx, ny = _lattice(b, dx)
+        xc = b.x_min_m + (np.arange(nx) + 0.5) * dx
+        cols = np.clip(np.floor((xc - x0) / cell).astype(np.int64), 0, ncols - 1)
+        counts += ny * np.bincount(cols, minlength=ncols)
+    return counts
+
+
+def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity, x_lo=-np.inf, x_hi=np.inf):
+    """Fluid particles at the centres of a dx lattice filling each block,
+    those with x_lo <= x < x_hi (whole lattice columns), with their ids.
 
     Density is hydrostatic below the block's top (its free surface):
     p = rho0 |g_y| (y_top - y), rho from the inverse of E3; mass = rho dx^2,
@@ -39,21 +59,23 @@ def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity):
     """
     b_tait = rho0 * c_s ** 2 / gamma
     gy = abs(gravity[1])
-    parts = []
+    parts, first_id = [], 0
     for b in blocks:
-        nx = max(1, int(round((b.x_max_m - b.x_min_m) / dx)))
-        ny = max(1, int(round((b.y_max_m - b.y_min_m) / dx)))
-        ix, iy = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-        x = b.x_min_m + (ix.ravel() + 0.5) * dx
+        nx, ny = _lattice(b, dx)
+        xc = b.x_min_m + (np.arange(nx) + 0.5) * dx
+        cols = np.flatnonzero((xc >= x_lo) & (xc < x_hi))
+        ix, iy = np.meshgrid(cols, np.arange(ny), indexing="ij")
+        x = xc[ix.ravel()]
         y = b.y_min_m + (iy.ravel() + 0.5) * dx
         p = rho0 * gy * (b.y_max_m - y)
-        rho = np.array([tait_density(pk, rho0, b_tait, gamma) for pk in p])
+        rho = rho0 * (1.0 + p / b_tait) ** (1.0 / gamma)          # E3 inverted
         parts.append(dict(x=x, y=y, vx=np.full_like(x, b.vx_m_s), vy=np.full_like(x, b.vy_m_s),
-                          rho=rho, mass=rho * dx * dx))
+                          rho=rho, mass=rho * dx * dx, id=first_id + ix.ravel() * ny + iy.ravel()))
+        first_id += nx * ny
     if not parts:
         return {k: np.empty(0) for k in ("x", "y", "vx", "vy", "rho", "mass")} | {"id": np.empty(0, np.int64)}
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    out["id"] = np.arange(len(out["x"]), dtype=np.int64)
+    out["id"] = out["id"].astype(np.int64)
     return out
 
 

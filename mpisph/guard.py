@@ -141,6 +141,8 @@ class Guard:
                     worst = max(eff, key=lambda e: (not math.isfinite(math.hypot(e[1], e[2])), abs(math.hypot(e[1], e[2]))))
                     parts = ", ".join(f"{name} ({ax:.3g}, {ay:.3g})" for name, ax, ay in eff)
                     lines.append(f"    acceleration by effect (m/s^2), last evaluation: {parts}; largest: {worst[0]}")
+                for name, _, err in (e for e in r["effects"] if not isinstance(e[2], float)):
+                    lines.append(f"    {name} could not be evaluated for the diagnosis: {err}")
             lines.append(f"  last good state (t = {saved[0]:.6g} s, step {saved[1]}) written to {saved[2]}"
                          if saved else "  no good state to write (no check had passed, or no run folder)")
             msg = "\n".join(lines)

@@ -35,21 +35,8 @@ class Simulation:
         cell = length / ncols if dom.periodic_x else radius
         self.decomp = decomp_factory(dom.x_min_m, cell, ncols, (1.0 + HALO_SKIN) * radius, dom.periodic_x)
         d = self.decomp
-        ph = scene.physics
-        init = geometry.fluid_blocks(scene.fluid, scene.particles.dx_m, scene.particles.rho0_kg_m3,
-                                     scene.c_s, ph.gamma, ph.gravity_m_s2)
-        self.n_global = len(init["x"])
         self.walls_global = geometry.wall_particles(scene.walls.segments, scene.walls.dxc_m)
-        # fluid started inside the E6 layer is moved out (every rank the same, before the split)
-        self.moved_from_walls = geometry.clear_wall_layer(init["x"], init["y"], self.walls_global, scene.walls.segments,
-                                                          scene.walls.start_gap_over_r0 * scene.r0, scene.r0)
-        if self.moved_from_walls[0] and log and d.rank == 0:
-            log.write(f"[mpisph] moved {self.moved_from_walls[0]} fluid particle(s) that started closer than "
-                      f"{scene.walls.start_gap_over_r0:g} r0 to a wall out to that distance (largest move "
-                      f"{self.moved_from_walls[1]:.3g} m; walls.start_gap_over_r0, 0 = off)\n")
-        mine = self._balance(init["x"])
-        self.fluid = Fluid(int(mine.sum() * 1.5) + 64)
-        self.fluid.set_owned({k: v[mine] for k, v in init.items()})
+        self.fluid = self._initial_fluid()
         self.timers = {}
         self.stepper = Stepper(scene, self.effects, d, self.fluid, self.walls_global, self.timers)
         from .guard import Guard
@@ -76,6 +63,31 @@ class Simulation:
         self.stopped = None            # why run() stopped early: "steps" or "signal"
         self.last_checkpoint = None
         self._n_checkpoints = 0
+
+    def _initial_fluid(self):
+        """This rank's part of the initial lattice: the slab bounds from the
+        lattice's particles per column (none built), the lattice columns in
+        the slab, cleared from the walls' E6 layer, then migrated to the
+        owners of their cleared positions (a move of at most r0)."""
+        sc, d = self.scene, self.decomp
+        p, ph = sc.particles, sc.physics
+        counts = geometry.lattice_column_counts(sc.fluid, p.dx_m, d.x0, d.cs, d.ncols)
+        self.n_global = int(counts.sum())
+        d.balance(counts)
+        lo = -math.inf if d.rank == 0 else d.x_lo          # the end slabs own what lies beyond the ends
+        hi = math.inf if d.rank == d.size - 1 else d.x_hi
+        init = geometry.fluid_blocks(sc.fluid, p.dx_m, p.rho0_kg_m3, sc.c_s, ph.gamma, ph.gravity_m_s2, lo, hi)
+        moved, largest = geometry.clear_wall_layer(init["x"], init["y"], self.walls_global, sc.walls.segments,
+                                                   sc.walls.start_gap_over_r0 * sc.r0, sc.r0)
+        self.moved_from_walls = (int(d.sum([moved])[0]), d.max(largest))
+        if self.moved_from_walls[0] and self.log and d.rank == 0:
+            self.log.write(f"[mpisph] moved {self.moved_from_walls[0]} fluid particle(s) that started closer than "
+                           f"{sc.walls.start_gap_over_r0:g} r0 to a wall out to that distance (largest move "
+                           f"{self.moved_from_walls[1]:.3g} m; walls.start_gap_over_r0, 0 = off)\n")
+        fluid = Fluid(int(len(init["x"]) * 1.5) + 64)
+        fluid.set_owned(init)
+        d.migrate(fluid, STATE_FIELDS)
+        return fluid
 
     def _balance(self, x):
         """Slab bounds from the histogram of all particles' x (identical on every
@@ -199,6 +211,7 @@ class Simulation:
         wall0 = time.perf_counter()
         last_print = wall0
         steps0, psteps_local = st.step_count, 0.0
+        self._t_run0 = st.t            # this call's start: the ETA counts its own progress only (a restart)
         checkpoints = write and self.folder is not None
         next_ck = (st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf
         last_ck_wall = wall0
@@ -275,7 +288,7 @@ class Simulation:
         st = self.stepper
         sps = steps / wall if wall > 0 else 0.0
         pps = psteps / wall if wall > 0 else 0.0
-        rate = st.t / wall if wall > 0 else 0.0
+        rate = (st.t - self._t_run0) / wall if wall > 0 else 0.0      # simulated s per wall s, this call
         eta = (t_end - st.t) / rate if rate > 0 else math.inf
         word = "done" if final else "t"
         self.log.write(f"[mpisph] {word} {st.t:.4g}/{t_end:.4g} s  step {st.step_count}  dt {st.dt:.3e} s  "

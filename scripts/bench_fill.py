@@ -21,7 +21,14 @@ from decomposition.comm import SlabDecomposition, abort_on_error, world  # noqa:
 from mpisph.scene import load  # noqa: E402
 from mpisph.simulation import Simulation  # noqa: E402
 
-COMPUTE = ("pressure", "artificial_viscosity", "lennard_jones_walls", "friction", "gravity", "neighbour_search")
+# the stepper's timers that include waiting for other ranks; every other timer is this rank's compute
+WAITING = ("halo", "migrate", "dt")
+
+
+def busy_seconds(timers):
+    """Compute time so far: every timer (each effect, fused ones included, the
+    neighbour search, the integration...) but those that wait for messages."""
+    return sum(v for k, v in timers.items() if k not in WAITING)
 
 
 def main():
@@ -42,9 +49,9 @@ def main():
     if comm.rank == 0:
         print(f"{'t (s)':>6} {'counts':>14} {'imb(count)':>10} {'imb(time)':>9}  edges", flush=True)
     while sim.stepper.t < t_end * (1 - 1e-12):
-        before = sum(sim.timers.get(k, 0.0) for k in COMPUTE)
+        before = busy_seconds(sim.timers)
         sim.run(t_end=min(t_end, sim.stepper.t + a.every), write=False)
-        busy = sum(sim.timers.get(k, 0.0) for k in COMPUTE) - before
+        busy = busy_seconds(sim.timers) - before
         counts = sim.decomp.loads(sim.fluid.n_owned)
         busy_all = sim.decomp.loads(busy)
         rows.append((slabs.imbalance(counts), slabs.imbalance(busy_all)))

@@ -214,3 +214,36 @@ def test_warmup_compiles_every_effect():
     r = cli(["warmup"], timeout=600)
     assert r.returncode == 0, r.stderr
     assert "compiled and cached" in r.stdout
+
+
+def test_periodic_reach_shorter_than_the_halo_is_bad_input(tmp_path):
+    """A periodic reach shorter than twice the halo width (0.4 m at
+    dx = 0.05 m) is refused with exit 2 and a message, not a traceback."""
+    p = tmp_path / "tiny.toml"
+    p.write_text(CASES.joinpath("periodic_channel_small.toml").read_text().replace("4.0", "0.3"))
+    r = cli(["run", p, "--out", tmp_path / "run"])
+    assert r.returncode == 2, r.stderr
+    assert "shorter than twice the halo width" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert not (tmp_path / "run" / "snapshots.h5").exists()
+
+
+def test_diagnosis_reports_an_effect_it_could_not_evaluate():
+    """The guard's diagnosis evaluates every effect on the failing particle;
+    one that raises there is named with its error in the report, not dropped."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.guard import BlowUp
+    from mpisph.simulation import Simulation
+    sc = load(CASES / "still_water.toml")
+    sim = Simulation(sc, lambda *a: SlabDecomposition(world(), *a), None, log=None)
+
+    class Broken:
+        name = "broken_effect"
+
+        def rates(self, ctx):
+            raise ZeroDivisionError("the test's effect fails")
+    sim.stepper.rate_hooks.append(Broken().rates)
+    f = sim.fluid
+    f.y[0] = -0.9 * sc.r0                      # behind the bed: the check at step 0 fails
+    with pytest.raises(BlowUp) as exc:
+        sim.guard.check(force=True)
+    assert "broken_effect could not be evaluated for the diagnosis: ZeroDivisionError" in str(exc.value)

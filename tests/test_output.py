@@ -39,7 +39,8 @@ def snapshots(folder):
 def runs(short_scene, tmp_path_factory):
     base = tmp_path_factory.mktemp("runs")
     res = {}
-    for tag, n, env in (("one", 1, None), ("mpio", 2, None), ("gather", 2, {"MPISPH_PARALLEL_HDF5": "0"})):
+    for tag, n, env in (("one", 1, None), ("mpio", 2, None), ("gather", 2, {"MPISPH_PARALLEL_HDF5": "0"}),
+                        ("mpio4", 4, None)):
         r = mpirun(n, ["-m", "mpisph", "run", short_scene, "--out", base / tag], env=env)
         assert r.returncode == 0, r.stdout + r.stderr
         res[tag] = base / tag
@@ -47,12 +48,14 @@ def runs(short_scene, tmp_path_factory):
 
 
 def test_snapshot_files_agree(runs):
-    one, mpio, gather = (snapshots(runs[k]) for k in ("one", "mpio", "gather"))
-    assert len(one) == len(mpio) == len(gather) >= 3
-    for (t1, a), (t2, b), (t3, c) in zip(one, mpio, gather):
-        assert t1 == t2 == t3
+    """The same snapshots (by id, bitwise) from 1 rank, 2 ranks through mpio
+    and gathered, and 4 ranks through mpio."""
+    one, mpio, gather, four = (snapshots(runs[k]) for k in ("one", "mpio", "gather", "mpio4"))
+    assert len(one) == len(mpio) == len(gather) == len(four) >= 3
+    for (t1, a), (t2, b), (t3, c), (t4, d) in zip(one, mpio, gather, four):
+        assert t1 == t2 == t3 == t4
         for k in a:
-            assert np.array_equal(a[k], b[k]) and np.array_equal(a[k], c[k]), k
+            assert np.array_equal(a[k], b[k]) and np.array_equal(a[k], c[k]) and np.array_equal(a[k], d[k]), k
 
 
 def test_xdmf_points_at_datasets(runs):

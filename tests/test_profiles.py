@@ -31,17 +31,18 @@ def read(folder):
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("prof")
     res = {}
-    for tag, n, env in (("one", 1, None), ("mpio", 2, None), ("gather", 2, {"MPISPH_PARALLEL_HDF5": "0"})):
+    for tag, n, env in (("one", 1, None), ("mpio", 2, None), ("gather", 2, {"MPISPH_PARALLEL_HDF5": "0"}),
+                        ("mpio4", 4, None)):
         r = mpirun(n, ["-m", "mpisph", "run", SCENE, "--out", base / tag], env=env)
         assert r.returncode == 0, r.stdout + r.stderr
         res[tag] = read(base / tag)
     return res
 
 
-def test_profiles_same_on_one_and_two_ranks(runs):
+def test_profiles_same_on_one_two_and_four_ranks(runs):
     one = runs["one"]
     assert len(one["time"]) == 13                    # t = 0, 0.25, ..., 3 s
-    for tag in ("mpio", "gather"):
+    for tag in ("mpio", "gather", "mpio4"):
         other = runs[tag]
         assert np.array_equal(one["time"], other["time"])
         for k in NAMES + ("u_vertical",):

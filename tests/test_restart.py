@@ -86,6 +86,21 @@ def test_two_rank_checkpoint_restarted_on_one_rank(runs):
     assert_same_run(whole, one)
 
 
+def test_four_rank_checkpoint_restarted_on_three_ranks(runs):
+    """Interior slabs on both sides: a 4-rank run stopped at the same step and
+    continued on 3 ranks equals the (2-rank) run that went through."""
+    base, whole, _, _ = runs
+    folder = base / "four"
+    r = mpirun(4, ["-m", "mpisph", "run", SCENE, "--out", folder, "--stop-after-steps", STOP])
+    assert r.returncode == 0, r.stderr
+    assert (folder / f"checkpoint_{STOP:09d}.h5").exists()
+    with h5py.File(checkpoint.latest(folder), "r") as h:
+        assert json.loads(h.attrs["meta_json"])["ranks"] == 4
+    r = mpirun(3, ["-m", "mpisph", "run", SCENE, "--restart", folder])
+    assert r.returncode == 0, r.stderr
+    assert_same_run(whole, folder)
+
+
 def test_crash_during_a_checkpoint_write_leaves_the_previous_one(runs):
     base, whole, _, _ = runs
     folder = base / "crash"

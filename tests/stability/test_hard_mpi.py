@@ -9,6 +9,7 @@ the face at x ~ 2 m near t = 0.8 s and reaches the outlet) with
 tests/mpi/run_state.py on 1 and 2 ranks.
 """
 import numpy as np
+import pytest
 
 from mpisph.geometry import crossed_walls
 from mpisph.scene import load
@@ -19,18 +20,21 @@ SCRIPT = ROOT / "tests" / "mpi" / "run_state.py"
 STEPS = 2500
 
 
-def test_downstream_rank_empty_at_first_fills_and_equals_one_rank(tmp_path):
+@pytest.mark.parametrize("ranks", [2, 4])
+def test_downstream_rank_empty_at_first_fills_and_equals_one_rank(tmp_path, ranks):
+    """On 2 ranks, and on 4 (interior slabs that fill from their left
+    neighbour and pass water on to their right one)."""
     states = {}
-    for n in (1, 2):
+    for n in (1, ranks):
         out = tmp_path / f"fill_{n}.npz"
         r = mpirun(n, [SCRIPT, SCENE, STEPS, out])
         assert r.returncode == 0, r.stdout + r.stderr
         states[n] = np.load(out)
-    one, two = states[1], states[2]
+    one, two = states[1], states[ranks]
     owned = two["n_owned"]
-    assert owned[0, 1] == 0, "the downstream rank was not empty at the start"
-    first = int(np.argmax(owned[:, 1] > 0))
-    assert first > 100 and owned[-1, 1] > 0, (first, owned[-1])
+    assert np.all(owned[0, 1:] == 0), "the downstream ranks were not empty at the start"
+    first = int(np.argmax(owned[:, -1] > 0))
+    assert first > 100 and owned[-1, -1] > 0, (first, owned[-1])
     # the 2-rank run is the 1-rank run, bit for bit
     assert np.array_equal(one["id"], two["id"])
     for k in ("x", "y", "vx", "vy", "rho", "mass", "dts"):
