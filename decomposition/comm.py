@@ -132,7 +132,8 @@ class SlabDecomposition:
             self.left = r - 1 if r > 0 else MPI.PROC_NULL
             self.right = r + 1 if r < s - 1 else MPI.PROC_NULL
         self.set_edges(slabs.balanced_edges(np.zeros(self.ncols), s, self.min_cols))
-        self.bytes_sent = 0
+        self.bytes_sent = 0             # point-to-point bytes and messages sent (benchmarks)
+        self.messages_sent = 0
         self.halo_fields = ("x", "y")
         self._send = ((np.empty(0, np.int64), 0.0), (np.empty(0, np.int64), 0.0))
         self._send_buf = [np.empty((0, 2)), np.empty((0, 2))]
@@ -212,6 +213,7 @@ class SlabDecomposition:
         for k, (p, _, _) in enumerate(peers):
             if p != MPI.PROC_NULL:
                 self.bytes_sent += sends[k].nbytes + counts[k].nbytes
+                self.messages_sent += 2
         return out[0], out[1]
 
     def migrate(self, fluid, state_fields):
@@ -347,6 +349,7 @@ class SlabDecomposition:
                 slabs.pack(arrays, idx, shift, out=self._send_buf[k])
                 reqs.append(comm.Isend(self._send_buf[k], dest=p, tag=t_out + 2))
                 self.bytes_sent += self._send_buf[k].nbytes
+                self.messages_sent += 1
         self._pending = reqs
 
     def finish_update_halo(self, fluid):

@@ -4,8 +4,12 @@ A checkpoint is ``RUN/checkpoint_SSSSSSSSS.h5`` (S the step), written like
 the snapshots: with the ``mpio`` driver, each rank its own rows, when h5py
 has MPI and there are several ranks; otherwise gathered to rank 0.  It holds
 
-* ``/particles/{x, y, vx, vy, rho, mass, id}``: every fluid particle (rows in
-  rank order; a restart sorts them out by position, whatever the rank count);
+* ``/particles/{x, y, vx, vy, rho, mass, id}``: every fluid particle, rows
+  in rank order and, within a rank's rows, by cell column; and
+  ``/particles/column``, each row's global cell column.  A restart on any
+  rank count reads ``column`` (8 bytes a particle), chooses the slab bounds
+  from its histogram, and reads of the other fields only the rows of its
+  own columns: one contiguous range per writing rank (:func:`read_slab`);
 * attributes: ``meta_json`` (time, step, last dt, rank count and slab edges,
   rebalance count, each effect's state -- the inflow's layer count (its
   schedule and id counter), the outflow's and the wall tallies' totals --,
@@ -30,6 +34,8 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+
+from decomposition import slabs
 
 from .output import use_mpio
 from .particles import STATE_FIELDS
@@ -68,14 +74,18 @@ def write(sim, folder, crash_for_test=False):
         summed[name][k] = vals if is_list else vals[0]
         pos += m
     meta = dict(t=st.t, step=st.step_count, dt=st.dt, ranks=d.size, edges=[int(c) for c in d.edges],
+                x0=d.x0, cell_m=d.cs, ncols=d.ncols, halo_width_m=d.width, periodic=d.periodic,
                 rebalances=sim.rebalances, effects_same=same, effects_summed=summed,
                 output=sim.output_state(), n_global_initial=sim.n_global)
     final = _path(folder, st.step_count)
     tmp = final.with_name("." + final.name + ".tmp")
     attrs = dict(meta_json=json.dumps(meta), scene_json=sim.scene.to_json(),
                  scene_resolved=json.dumps(sim.scene.resolved(), default=str), particles=d.offsets(n)[1])
-    write_arrays(tmp, d, {k: np.ascontiguousarray(getattr(f, k)[:n]) for k in FIELDS}, attrs,
-                 crash_for_test=crash_for_test)
+    col = _columns(f.x[:n], d)
+    order = np.argsort(col, kind="stable")
+    arrays = {k: getattr(f, k)[:n][order] for k in FIELDS}
+    arrays["column"] = col[order]
+    write_arrays(tmp, d, arrays, attrs, crash_for_test=crash_for_test)
     if d.rank == 0:
         os.replace(tmp, final)
         for old in sorted(Path(folder).glob("checkpoint_*.h5"))[:-max(1, sim.scene.checkpoint.keep)]:
@@ -139,8 +149,36 @@ def latest(folder):
     return None
 
 
+def _columns(x, d):
+    """Global cell column of each position, clamped to the grid (as slab ownership is)."""
+    return np.clip(np.floor((np.asarray(x) - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1)
+
+
+def read_slab(path, d):
+    """(meta, this rank's particle arrays) of a checkpoint, for decomposition
+    ``d`` (not collective: each rank opens the file alone).
+
+    Sets ``d``'s slab bounds from the histogram of every particle's column
+    (the same on every rank, as at the start of a run), then reads the rows
+    of this slab's columns only.  A checkpoint without ``column`` (written
+    before 2026-12-16) is read whole and filtered."""
+    with h5py.File(path, "r") as h:
+        meta = json.loads(h.attrs["meta_json"])
+        p = h["particles"]
+        col = p["column"][:] if "column" in p else _columns(p["x"][:], d)
+        d.balance(np.bincount(col, minlength=d.ncols).astype(np.float64))
+        mine = np.flatnonzero(slabs.owner_of_columns(col, d.edges) == d.rank)
+        if "column" not in p:
+            return meta, {k: p[k][:][mine] for k in FIELDS}
+        # rows are sorted by column within each writer's block: few contiguous runs
+        breaks = np.flatnonzero(np.diff(mine) != 1) + 1
+        runs = [(int(r[0]), int(r[-1]) + 1) for r in np.split(mine, breaks) if len(r)]
+        data = {k: np.concatenate([p[k][a:b] for a, b in runs]) if runs else p[k][:0] for k in FIELDS}
+    return meta, data
+
+
 def read(path):
-    """(meta, resolved scene, particle arrays) of a checkpoint."""
+    """(meta, resolved scene, particle arrays) of a checkpoint, all of it."""
     with h5py.File(path, "r") as h:
         meta = json.loads(h.attrs["meta_json"])
         resolved = json.loads(h.attrs["scene_resolved"])

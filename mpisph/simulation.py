@@ -89,14 +89,6 @@ class Simulation:
         d.migrate(fluid, STATE_FIELDS)
         return fluid
 
-    def _balance(self, x):
-        """Slab bounds from the histogram of all particles' x (identical on every
-        rank); returns the mask of the particles this rank owns."""
-        d = self.decomp
-        d.balance(np.bincount(np.clip(np.floor((x - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1),
-                              minlength=d.ncols).astype(float))
-        return d.owns(x)
-
     # ------------------------------------------------------------ checkpoints
     def output_state(self):
         """Where the snapshot and profile writers are (for a checkpoint)."""
@@ -109,12 +101,12 @@ class Simulation:
         """Continue from a checkpoint file: particles, time, step, effects, writers.
 
         The slab bounds are recomputed for this run's rank count from the
-        particles' histogram (as at the start of a run)."""
+        particles' histogram (as at the start of a run), and each rank reads
+        only its slab's rows (checkpoint.read_slab)."""
         from . import checkpoint
-        meta, _, data = checkpoint.read(path)
         d, st = self.decomp, self.stepper
-        mine = self._balance(data["x"])
-        self.fluid.set_owned({k: v[mine] for k, v in data.items()})
+        meta, data = checkpoint.read_slab(path, d)
+        self.fluid.set_owned(data)
         st.set_bounds()
         st.t, st.step_count, st.dt = float(meta["t"]), int(meta["step"]), float(meta["dt"])
         self.rebalances = int(meta["rebalances"])

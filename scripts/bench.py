@@ -4,6 +4,7 @@
         [--kernels gaussian wendland_c2] [--h-over-dx 1.2 1.5] [--steps N]
         [--baseline [REV]] [--configs 1x1 1x2 2x1] [--levers]
     .venv/bin/python scripts/bench.py --memory 1000000
+    .venv/bin/python scripts/bench.py --setup 1000000 [--baseline [REV]]
 
 Each configuration runs in a fresh worker process (``mpiexec -n 2`` for 2
 ranks) for a few steps after a warm-up: 1 rank x 1 thread, 1 rank x 2
@@ -23,6 +24,12 @@ scene, and prints the speed-up of the working tree over it.
 loops scalar (``MPISPH_SIMD=0``), unfused (pressure and viscosity as two
 loops, the Lennard-Jones and friction walls as two passes), and, on 2 ranks,
 the halo waited for before the pairs instead of overlapped with them.
+
+``--setup N`` times the set-up of the N-particle channel on 1, 2 and 4
+ranks (4 oversubscribe 2 cores) and each rank's peak memory after it, then
+writes a checkpoint of it from one rank and times each rank's read of its
+slab from it (checkpoint.read_slab): per-rank memory falls with the rank
+count when each rank builds and reads only its slab.
 
 ``channel`` is a periodic reach of the paper's channel (dx = 0.1 m, depth
 2.4 m, friction bed, 1 % slope, 6 m/s) as long as it takes to hold the
@@ -120,11 +127,14 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
         sim.stepper.step()
     sim.timers.clear()
     sim.decomp.bytes_sent = 0
+    sim.decomp.messages_sent = 0
+    halo_local = 0
     pairs_local = pair_count(sim)
     comm.Barrier()
     t0 = time.perf_counter()
     for _ in range(steps):
         sim.stepper.step()
+        halo_local += sim.fluid.n_total - sim.fluid.n_owned
     comm.Barrier()
     wall = time.perf_counter() - t0
     pairs = comm.allreduce(pairs_local)
@@ -137,7 +147,79 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
                 h_over_dx=h_over_dx, steps=steps, wall=wall, psteps=n * steps / wall,
                 pairs_per_s=pairs * 3 * loops * steps / wall, pairs_per_particle=pairs / n,
                 timers_ms={k: 1e3 * v for k, v in timers.items()},
-                bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps)
+                bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps,
+                per_rank=comm.gather(dict(owned=sim.fluid.n_owned, halo=halo_local / steps,
+                                          messages=getattr(sim.decomp, "messages_sent", 0) / steps,
+                                          kB=sim.decomp.bytes_sent / steps / 1e3), root=0))
+
+
+def setup_worker(n_target, folder, mode):
+    """This rank's set-up time and peak memory (--setup), and with ``mode``
+    "write" a checkpoint of the set-up in ``folder`` (one rank); with "read",
+    instead of the set-up, the time and memory of this rank's read of its
+    slab of that checkpoint."""
+    import resource
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph import checkpoint
+    from mpisph.simulation import Simulation
+    comm = world()
+    rss = lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024      # kB on Linux -> MB
+    row = dict(rank=comm.rank, base_mb=rss())           # the interpreter, numpy, h5py, numba: before the work
+    path = Path(folder) / "bench_checkpoint.h5"
+    if mode == "read":
+        with __import__("h5py").File(path, "r") as h:
+            m = json.loads(h.attrs["meta_json"])
+        d = SlabDecomposition(comm, m["x0"], m["cell_m"], m["ncols"], m["halo_width_m"], m["periodic"])
+        t0 = time.perf_counter()
+        _, data = checkpoint.read_slab(path, d)
+        row.update(read_s=time.perf_counter() - t0, rows=len(data["x"]), peak_mb=rss())
+        return comm.gather(row, root=0)
+    comm.Barrier()
+    t0 = time.perf_counter()
+    sim = Simulation(channel_scene(n_target, "gaussian", 1.2), lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    comm.Barrier()
+    row.update(setup_s=time.perf_counter() - t0, rows=sim.fluid.n_owned, peak_mb=rss())
+    if mode == "write":
+        checkpoint.write(sim, folder)
+        next(Path(folder).glob("checkpoint_*.h5")).rename(path)
+    return comm.gather(row, root=0)
+
+
+def setup(base_tree, n_target):
+    """--setup: set-up time and per-rank peak memory on 1, 2 and 4 ranks, and
+    (this tree) each rank's read of its slab of a checkpoint."""
+    from mpisph import launch
+    trees = ([("baseline", base_tree)] if base_tree else []) + [("this", ROOT)]
+    for tag, tree in trees:
+        folder = Path(tempfile.mkdtemp(prefix="mpisph-bench-setup-"))
+        env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(tree))
+        env.setdefault("UCX_TLS", "tcp,sm,self")
+        env.setdefault("HYDRA_LAUNCHER", "fork")
+        try:
+            for phase, mode in (("set-up", "setup"), ("checkpoint read", "read")):
+                if mode == "read":
+                    if not hasattr(__import__("mpisph.checkpoint").checkpoint, "read_slab") or tree != ROOT:
+                        break            # the baseline has no slab reads
+                    cmd = [launch.mpiexec(), "-n", "1", sys.executable, "-m", "mpi4py", str(Path(__file__).resolve()),
+                           "--setup-worker", str(n_target), "--tree", str(tree), "--json", str(folder / "w.json"),
+                           "--folder", str(folder), "--mode", "write"]
+                    subprocess.run(cmd, check=True, env=env, cwd=tree)
+                for ranks in (1, 2, 4):
+                    out = folder / "rows.json"
+                    cmd = [launch.mpiexec(), "-n", str(ranks), sys.executable, "-m", "mpi4py",
+                           str(Path(__file__).resolve()), "--setup-worker", str(n_target), "--tree", str(tree),
+                           "--json", str(out), "--folder", str(folder), "--mode", mode]
+                    subprocess.run(cmd, check=True, env=env, cwd=tree)
+                    rows = json.loads(out.read_text())
+                    secs = max(r.get("setup_s", r.get("read_s", 0.0)) for r in rows)
+                    print(f"  {tag:8s} {phase:15s} {ranks} rank(s): {secs:6.2f} s, peak memory per rank "
+                          f"{max(r['peak_mb'] for r in rows):6.0f} MB, of which the work "
+                          f"{max(r['peak_mb'] - r['base_mb'] for r in rows):5.0f} MB (max over ranks), "
+                          f"particles per rank {min(r['rows'] for r in rows)}-{max(r['rows'] for r in rows)}",
+                          flush=True)
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+    return 0
 
 
 def worker(args):
@@ -187,6 +269,9 @@ def show(r, tag=""):
           f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
           f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
     print(f"           ms per step: {parts}")
+    if r["ranks"] > 2 and r.get("per_rank"):
+        print("           per rank (owned, halo particles, messages and kB sent per step): "
+              + "; ".join(f"{p['owned']}, {p['halo']:.0f}, {p['messages']:.0f}, {p['kB']:.1f}" for p in r["per_rank"]))
     sys.stdout.flush()
 
 
@@ -222,13 +307,29 @@ def main():
     ap.add_argument("--baseline", nargs="?", const=BASELINE, help=f"also time git revision REV (default {BASELINE})")
     ap.add_argument("--levers", action="store_true", help="also time this tree with each lever off in turn")
     ap.add_argument("--memory", type=int, metavar="N", help="only measure peak memory per particle at N particles")
+    ap.add_argument("--setup", type=int, metavar="N", help="only time the set-up and checkpoint read at N particles")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--setup-worker", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--folder", help=argparse.SUPPRESS)
+    ap.add_argument("--mode", choices=("setup", "write", "read"), help=argparse.SUPPRESS)
     ap.add_argument("--tree", help=argparse.SUPPRESS)
     ap.add_argument("--json", help=argparse.SUPPRESS)
     ap.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         return worker(args)
+    if args.setup_worker:
+        rows = setup_worker(args.setup_worker, args.folder, args.mode)
+        if rows is not None:
+            Path(args.json).write_text(json.dumps(rows))
+        return 0
+    if args.setup:
+        tree = export(args.baseline) if args.baseline else None
+        try:
+            return setup(tree, args.setup)
+        finally:
+            if tree:
+                shutil.rmtree(tree, ignore_errors=True)
     if args.memory:
         return memory(args.memory, args.kernels[0])
     import numba

@@ -182,3 +182,35 @@ def test_restart_may_run_longer_and_the_profiles_grow(runs, tmp_path):
         assert np.all(np.isfinite(h["depth"][:n, 2]))
     names, t_last, _ = last_snapshot(folder)
     assert t_last == pytest.approx(1.2) and len(names) == 13
+
+
+def test_each_rank_reads_only_its_slab_of_a_checkpoint(runs):
+    """checkpoint.read_slab on 3 ranks of a 2-rank checkpoint: the slabs'
+    rows are disjoint, together every particle, each in its own columns;
+    rows are sorted by column within each writer's block."""
+    from decomposition import slabs
+    _, _, part, _ = runs
+    path = checkpoint.latest(part)
+    _, _, every = checkpoint.read(path)
+    with h5py.File(path, "r") as h:
+        col = h["particles"]["column"][:]
+        meta = json.loads(h.attrs["meta_json"])
+    assert np.sum(np.diff(col) < 0) <= meta["ranks"] - 1              # sorted but at block joins
+
+    class Slabs:                                # what read_slab needs of a decomposition
+        def __init__(self, rank, size):
+            self.rank, self.size, self.x0, self.cs, self.ncols = rank, size, 0.0, 0.0, 0
+            self.edges = None
+
+        def balance(self, weights):
+            self.edges = slabs.balanced_edges(weights, self.size, 1)
+    ids = []
+    for rank in range(3):
+        d = Slabs(rank, 3)
+        d.x0, d.cs, d.ncols = float(meta["x0"]), float(meta["cell_m"]), int(meta["ncols"])
+        _, mine = checkpoint.read_slab(path, d)
+        cols = np.clip(np.floor((mine["x"] - d.x0) / d.cs).astype(int), 0, d.ncols - 1)
+        assert np.all(slabs.owner_of_columns(cols, d.edges) == rank)
+        ids.append(mine["id"])
+    ids = np.concatenate(ids)
+    assert len(ids) == len(np.unique(ids)) == len(every["id"])
