@@ -15,6 +15,11 @@ of ``if kernel == GAUSSIAN``: once inlined, each copy has no kernel branch
 left in its loop (one stops the vectoriser).  A row's order does not depend
 on the decomposition, nor therefore do its sums; the lane-wise summation
 makes them differ from a sequential sum in the last bits.
+
+The three rows repeat one another on purpose: one row with flags for the
+terms (folded constants) lost its vectorisation in the fused case (44 ms
+against 29 ms per stage on the 100 k channel), so each loop keeps its own
+straight-line body.
 """
 from ..jit import prange, vjit
 from .smoothing import GAUSSIAN, WENDLAND_C2, f_r2
