@@ -122,11 +122,31 @@ def test_exception_on_one_rank_stops_all_quickly(tmp_path):
     assert time.time() - t0 < 45
 
 
+# each rank's world size and MPI library, printed by rank 0 alone (two ranks
+# writing to one pipe can interleave their lines)
+WORLDS = ("from mpi4py import MPI; c = MPI.COMM_WORLD; "
+          "w = c.gather(f'{c.size}:{MPI.Get_library_version().split()[0]}'); "
+          "c.rank == 0 and print(*w)")
+
+
 def test_the_launcher_starts_one_world():
     """The tests' launcher (mpisph.launch: the venv's MPICH launcher, written
     by the set-up) starts ranks that see each other: with another MPI's
     mpiexec each would be a world of one."""
-    r = mpirun(2, ["-c", "from mpi4py import MPI; print(MPI.COMM_WORLD.size, MPI.Get_library_version().split()[0])"],
-               timeout=60)
+    r = mpirun(2, ["-c", WORLDS], timeout=60)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == ["2", "MPICH", "2", "MPICH"], r.stdout
+    assert r.stdout.split() == ["2:MPICH", "2:MPICH"], r.stdout
+
+
+def test_a_wrong_mpiexec_first_on_path_changes_nothing(tmp_path):
+    """Another MPI's launcher first on PATH (OpenMPI's, once ParaView is
+    installed) does not reach the tests or the README's commands: they run
+    .venv/bin/mpiexec, which the set-up points at MPICH's own."""
+    fake = tmp_path / "bin"
+    fake.mkdir()
+    (fake / "mpiexec").write_text("#!/bin/sh\necho 'this is not the MPI mpi4py was built against' >&2\nexit 3\n")
+    (fake / "mpiexec").chmod(0o755)
+    env = {"PATH": f"{fake}:{os.environ['PATH']}"}
+    r = mpirun(2, ["-c", WORLDS], timeout=60, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["2:MPICH", "2:MPICH"], r.stdout
