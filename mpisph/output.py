@@ -8,7 +8,16 @@ Layout of ``snapshots.h5`` (plain h5py reads it):
   ``step``, and one dataset per field (``x``, ``y`` in m, ``vx``, ``vy`` in
   m/s, ``rho`` in kg/m^3, ``p`` in Pa, ``mass`` in kg, ``id``), each with a
   ``units`` attribute.  Rows are the particles of rank 0, then rank 1, ...;
-  compare runs by ``id``.
+  compare runs by ``id``;
+* ``/walls``: the wall particles (``x``, ``y``, unit normals ``nx``, ``ny``,
+  ``id``), written once.
+
+``snapshots.xdmf`` (XDMF 2, which ParaView's and VTK's ``vtkXdmfReader``
+read) is a temporal collection; each time is a spatial collection of two
+point grids: ``walls`` (its ``normal`` a vector) and ``fluid`` (``velocity``
+a vector, (vx, vy, 0), besides the scalar fields).  A snapshot without fluid
+(a channel filled from its inlet, at t = 0) holds the walls only: a reader
+never meets a grid of zero points, on which it fails.
 
 With several ranks and an h5py built with MPI the file is written with the
 ``mpio`` driver, each rank writing its own rows independently (independent
@@ -84,7 +93,7 @@ def use_mpio(decomp):
 class SnapshotWriter:
     """Writes particle snapshots to ``snapshots.h5`` and keeps ``snapshots.xdmf`` in step."""
 
-    def __init__(self, folder, scene, decomp, fields, parallel=None, resume=None):
+    def __init__(self, folder, scene, decomp, fields, walls, parallel=None, resume=None):
         self.folder = Path(folder)
         self.path = self.folder / "snapshots.h5"
         self.decomp = decomp
@@ -92,6 +101,7 @@ class SnapshotWriter:
         self.mpio = use_mpio(decomp) if parallel is None else parallel
         self.count = 0
         self.index = []    # (name, time, n) for the XDMF sidecar
+        self.n_walls = walls.n
         attrs = {f"scene.{k}": _attr(v) for k, v in scene.resolved().items()}
         attrs["scene_json"] = scene.to_json()
         if resume is not None:
@@ -103,15 +113,20 @@ class SnapshotWriter:
                 with h5py.File(self.path, "a") as h:
                     for name in [k for k in h if k.startswith("snap_") and k not in keep]:
                         del h[name]
+                    if "walls" not in h:          # a run begun before the walls were written
+                        _write_walls(h, walls)
                 self._xdmf()
             decomp.barrier()
             return
         if self.mpio:
             with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
                 h.attrs.update(attrs)
-        elif decomp.rank == 0:
-            with h5py.File(self.path, "w") as h:
-                h.attrs.update(attrs)
+        if decomp.rank == 0:
+            with h5py.File(self.path, "a" if self.mpio else "w") as h:
+                if not self.mpio:
+                    h.attrs.update(attrs)
+                _write_walls(h, walls)
+        decomp.barrier()
 
     def write(self, t, step, fluid):
         n = fluid.n_owned
@@ -147,28 +162,48 @@ class SnapshotWriter:
             self._xdmf()
 
     def _xdmf(self):
-        """ParaView/VisIt sidecar: a temporal collection of Polyvertex grids."""
-        h5 = self.path.name
-        parts = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0">', "<Domain>",
-                 '<Grid Name="particles" GridType="Collection" CollectionType="Temporal">']
+        """ParaView/VisIt sidecar (see the module doc), replaced atomically."""
+        parts = ['<?xml version="1.0" ?>', '<Xdmf Version="2.0">', "<Domain>",
+                 '<Grid Name="mpisph" GridType="Collection" CollectionType="Temporal">']
+        walls = self._points("walls", "walls", self.n_walls, [("normal", ("nx", "ny"))], [])
+        scalars = [k for k in self.fields if k not in ("x", "y")]
+        vectors = [("velocity", ("vx", "vy"))] if {"vx", "vy"} <= set(self.fields) else []
         for name, t, n in self.index:
-            parts.append(f'<Grid Name="{name}" GridType="Uniform"><Time Value="{t:.9g}"/>')
-            parts.append(f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>')
-            parts.append('<Geometry GeometryType="X_Y">')
-            for c in ("x", "y"):
-                parts.append(f'<DataItem Dimensions="{n}" NumberType="Float" Precision="8" Format="HDF">{h5}:/{name}/{c}</DataItem>')
-            parts.append("</Geometry>")
-            for k in self.fields:
-                if k in ("x", "y"):
-                    continue
-                nt, prec = ("Int", 8) if k == "id" else ("Float", 8)
-                parts.append(f'<Attribute Name="{k}" AttributeType="Scalar" Center="Node">'
-                             f'<DataItem Dimensions="{n}" NumberType="{nt}" Precision="{prec}" Format="HDF">{h5}:/{name}/{k}</DataItem></Attribute>')
+            parts.append(f'<Grid Name="{name}" GridType="Collection" CollectionType="Spatial"><Time Value="{t:.9g}"/>')
+            if self.n_walls:
+                parts += walls
+            if n:
+                parts += self._points("fluid", name, n, vectors, scalars)
             parts.append("</Grid>")
         parts += ["</Grid>", "</Domain>", "</Xdmf>"]
         tmp = self.folder / "snapshots.xdmf.tmp"
         tmp.write_text("\n".join(parts) + "\n")
         os.replace(tmp, self.folder / "snapshots.xdmf")
+
+    def _points(self, grid, group, n, vectors, scalars):
+        """XDMF lines of one point grid of ``n`` points from ``/group``: its
+        2D vectors as (a, b, 0) (a JOIN function: no dataset is duplicated)."""
+        def item(k):
+            nt = "Int" if k == "id" else "Float"
+            return f'<DataItem Dimensions="{n}" NumberType="{nt}" Precision="8" Format="HDF">{self.path.name}:/{group}/{k}</DataItem>'
+        out = [f'<Grid Name="{grid}" GridType="Uniform">', f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>',
+               '<Geometry GeometryType="X_Y">', item("x"), item("y"), "</Geometry>"]
+        for name, (a, b) in vectors:
+            out.append(f'<Attribute Name="{name}" AttributeType="Vector" Center="Node">'
+                       f'<DataItem ItemType="Function" Function="JOIN($0, $1, 0 * $0)" Dimensions="{n} 3">'
+                       f'{item(a)}{item(b)}</DataItem></Attribute>')
+        for k in scalars:
+            out.append(f'<Attribute Name="{k}" AttributeType="Scalar" Center="Node">{item(k)}</Attribute>')
+        out.append("</Grid>")
+        return out
+
+
+def _write_walls(h, walls):
+    """``/walls`` of an open snapshots file (every rank holds all wall
+    particles, so one rank writes them)."""
+    g = h.create_group("walls")
+    for k in ("x", "y", "nx", "ny", "id"):
+        g.create_dataset(k, data=getattr(walls, k)).attrs["units"] = UNITS.get(k, "1")
 
 
 def _attr(v):

@@ -183,7 +183,7 @@ class Simulation:
             # a restart (self._resume from restore) appends to the run's files from the
             # checkpoint's positions; a new run writes its first snapshot and record
             r = self._resume
-            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields,
+            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, self.walls_global,
                                                  resume=r["snap_index"] if r else None)
             if r is None:
                 self._writer.write(st.t, st.step_count, self._with_pressure())

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import tomli_w
 
-from conftest import CASES, cli, mpirun
+from conftest import CASES, ROOT, cli, mpirun
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,7 @@ def test_snapshot_files_agree(runs):
 def test_xdmf_points_at_datasets(runs):
     folder = runs["mpio"]
     root = ET.parse(folder / "snapshots.xdmf").getroot()
-    items = [d.text for d in root.iter("DataItem")]
+    items = [d.text for d in root.iter("DataItem") if d.get("Format") == "HDF"]
     with h5py.File(folder / "snapshots.h5", "r") as h:
         for text in items:
             fname, path = text.split(":")
@@ -75,3 +75,67 @@ def test_marker_says_complete_and_progress_is_printed(runs, short_scene, tmp_pat
     r = cli(["run", short_scene, "--out", tmp_path / "p"])
     assert r.returncode == 0
     assert "[mpisph] done 0.02/0.02 s" in r.stdout and "M particle-steps/s" in r.stdout
+
+
+@pytest.fixture(scope="module")
+def filling_run(tmp_path_factory):
+    """tests/channel_tiny.toml for 0.5 s on 2 ranks: empty at t = 0, filling from its inlet."""
+    d = tomllib.loads((ROOT / "tests" / "channel_tiny.toml").read_text())
+    d["time"]["end_s"] = 0.5
+    d["output"]["snapshot_interval_s"] = 0.25
+    base = tmp_path_factory.mktemp("filling")
+    (base / "scene.toml").write_text(tomli_w.dumps(d))
+    r = mpirun(2, ["-m", "mpisph", "run", base / "scene.toml", "--out", base / "run"], timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return base / "run"
+
+
+def read_xdmf(path, t):
+    """The blocks {name: (points, {array: values})} of the XDMF at time t, read by
+    vtkXdmfReader (ParaView's XDMF reader), with its error output captured."""
+    import vtk                                          # installed by .ci/setup test
+    from vtk.util.numpy_support import vtk_to_numpy
+    errors = vtk.vtkStringOutputWindow()
+    vtk.vtkOutputWindow.SetInstance(errors)
+    r = vtk.vtkXdmfReader()
+    r.SetFileName(str(path))
+    r.UpdateInformation()
+    info = r.GetOutputInformation(0)
+    key = vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS()
+    times = [info.Get(key, i) for i in range(info.Length(key))]
+    ok = r.UpdateTimeStep(times[t])
+    out, blocks = {}, r.GetOutputDataObject(0)
+    assert ok == 1 and blocks.IsA("vtkMultiBlockDataSet"), f"{path} at t = {times[t]}: {errors.GetOutput()}"
+    for b in range(blocks.GetNumberOfBlocks()):
+        g = blocks.GetBlock(b)
+        name = blocks.GetMetaData(b).Get(vtk.vtkCompositeDataSet.NAME()).split("[")[0]
+        pd = g.GetPointData()
+        arrays = {pd.GetArrayName(i): vtk_to_numpy(pd.GetArray(i)) for i in range(pd.GetNumberOfArrays())}
+        out[name] = (vtk_to_numpy(g.GetPoints().GetData()) if g.GetNumberOfPoints() else np.zeros((0, 3)), arrays)
+    return ok, times, out, errors.GetOutput()
+
+
+def test_paraview_reader_opens_the_first_and_last_snapshot(filling_run):
+    """vtkXdmfReader loads t = 0 of a channel that starts empty (the walls
+    alone: no zero-size grid) and the last time (walls and fluid), with the
+    velocity as a vector (vx, vy, 0) and the wall normals, equal to the HDF5
+    datasets."""
+    path = filling_run / "snapshots.xdmf"
+    with h5py.File(filling_run / "snapshots.h5", "r") as h:
+        walls = {k: h["walls"][k][:] for k in ("x", "y", "nx", "ny")}
+        names = sorted(k for k in h if k.startswith("snap_"))
+        first, last = ({k: h[n][k][:] for k in h[n]} for n in (names[0], names[-1]))
+    assert len(first["x"]) == 0 < len(last["x"]) and len(walls["x"]) > 0
+    for t, snap, blocks in ((0, first, {"walls"}), (-1, last, {"walls", "fluid"})):
+        ok, times, out, errors = read_xdmf(path, t)
+        assert "Failed" not in errors and "ERR" not in errors, errors
+        assert len(times) == len(names) and set(out) == blocks
+        pts, arr = out["walls"]
+        assert np.array_equal(pts[:, 0], walls["x"]) and np.array_equal(pts[:, 1], walls["y"])
+        assert np.array_equal(arr["normal"], np.stack([walls["nx"], walls["ny"], 0 * walls["nx"]], 1))
+        if "fluid" in blocks:
+            pts, arr = out["fluid"]
+            assert np.array_equal(pts[:, :2], np.stack([snap["x"], snap["y"]], 1))
+            assert np.array_equal(arr["velocity"], np.stack([snap["vx"], snap["vy"], np.zeros_like(snap["vx"])], 1))
+            for k in ("vx", "vy", "rho", "p", "id"):
+                assert np.array_equal(arr[k], snap[k]), k
