@@ -84,11 +84,12 @@ def report(d, lengths=(400.0, 1500.0)):
     return "\n".join(lines)
 
 
-def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX):
+def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX, **model):
     """A ready scene (TOML) for the design: a periodic reach (default) or a
-    channel with inflow, friction and outflow, headed by what it is and costs."""
+    channel with inflow, friction and outflow, headed by what it is and costs.
+    ``model``: see scene_body."""
     from .scene import from_dict
-    body, info = scene_body(d, kind, length_m, name, end_s, h_over_dx)
+    body, info = scene_body(d, kind, length_m, name, end_s, h_over_dx, **model)
     e = estimate(from_dict(tomllib.loads(body), "<mpisph design>"))
     hours = e["est_seconds_1core"] / 3600.0
     head = [
@@ -103,8 +104,14 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     return "\n".join(head) + "\n" + body
 
 
-def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX):
-    """(TOML text, one-line description) of the designed scene, without its header."""
+def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
+               extra_effects=(), sound_speed_factor=10.0):
+    """(TOML text, one-line description) of the designed scene, without its header.
+
+    For experiments on the model (scripts/table1.py): ``extra_effects`` are
+    appended to the effects (e.g. the density filter and the hydrostatic
+    re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
+    c_s = factor x max_speed (max_speed = SPEED_MARGIN x V)."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
@@ -123,6 +130,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
     if not periodic:
         effects += ["inflow", "outflow"]
+    effects += [e for e in extra_effects if e not in effects]
     x0 = 0.0 if periodic else -0.5
     x1 = length_m if periodic else length_m + 1.0
     body = [
@@ -137,7 +145,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {h_over_dx:g}",
         "",
         "[physics]", f"gravity_m_s2 = [{gx:.7g}, {gy:.8g}]", f"alpha = {d['alpha']:.6g}",
-        f"max_speed_m_s = {v_max:.4g}", "sound_speed_factor = 10.0",
+        f"max_speed_m_s = {v_max:.4g}", f"sound_speed_factor = {sound_speed_factor:g}",
         "",
         "[walls]", f"dxc_m = {0.4 * dx:.6g}", "d0_m2_s2 = 10.0", f"c_rough = {d['c_rough']:.6g}",
         f"segments = [[{x0:g}, 0.0, {x1:g}, 0.0]]",

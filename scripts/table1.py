@@ -60,14 +60,16 @@ def pick(rows, keys, which):
     return out
 
 
-def reach_scene(row, dx, h_over_dx, length, relaxations, name):
-    alpha = row.get("alpha", 0.01)
+def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **model):
+    """The row's periodic reach; ``alpha`` overrides the row's (Table 1: 0.01),
+    ``model`` goes to design.scene_body (extra effects, sound speed factor)."""
+    alpha = row.get("alpha", 0.01) if alpha is None else alpha
     depth, q = row["depth_m"], row["q_m2s"]
     v = q / depth
     d = dict(q=q, n=cal.manning_n(depth, v, S0), slope=S0, depth=depth, velocity=v, dx=dx, d_a=dx / depth,
              alpha=alpha, similarity=cal.similarity_number(alpha, dx / depth), c_rough=row["c_rough"])
     end = relaxations * v / (2 * 9.81 * S0)
-    return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx)
+    return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx, **model)
 
 
 def run_row(text, folder, comm):
@@ -83,6 +85,11 @@ def main(argv=None):
     ap.add_argument("--h-over-dx", type=float, default=des.H_OVER_DX)
     ap.add_argument("--length", type=float, default=2.0, help="reach length (m)")
     ap.add_argument("--relaxations", type=float, default=4.0, help="run length in units of V / (2 g S0)")
+    ap.add_argument("--alpha", type=float, help="run every row at this alpha (an experiment on the model, "
+                    "not a row of the table; the paper's alpha is still the reference)")
+    ap.add_argument("--add-effects", nargs="+", default=[], choices=("density_filter", "hydrostatic_reinit"),
+                    help="effects added to every reach (the paper's pressure regularisation)")
+    ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V")
     ap.add_argument("--out", default="runs/table1")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--analyse-only", action="store_true", help="analyse existing runs, run nothing")
@@ -98,7 +105,8 @@ def main(argv=None):
         folder = out / f"row_{tag}"
         wall = math.nan
         if not a.analyse_only:
-            text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}")
+            text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}", a.alpha,
+                               extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor)
             t0 = time.perf_counter()
             run_row(text, folder, comm)
             wall = time.perf_counter() - t0
