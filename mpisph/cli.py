@@ -311,5 +311,9 @@ def warmup():
         comm = world()
         sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
         sim.run(max_steps=2, write=False)
+    import numpy as np
+    from .kernels.sample import kernel_sums           # probes and gauges (outputs: not in the run above)
+    z = np.zeros(1)
+    kernel_sums(z, z, z, z, z, np.zeros((3, 1)), 1.0, 0, 3.0, np.zeros((1, 4)))
     print(f"[mpisph] numba kernels compiled and cached in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -116,6 +116,23 @@ class FluidBlock:
 
 
 @dataclass
+class Probe:
+    name: str = ""                  # probe: a name (letters, digits, _ and -), its group in probes.h5
+    x_m: float = 0.0                # probe: the point sampled
+    y_m: float = 0.0
+    interval_s: float = 0.01        # probe: simulated time between samples
+
+
+@dataclass
+class Gauge:
+    name: str = ""                  # gauge: a name (letters, digits, _ and -), its group in probes.h5
+    x_m: float = 0.0                # gauge: the free-surface elevation above this x
+    y_min_m: float = math.nan       # gauge: the vertical line scanned (default: the domain's y range)
+    y_max_m: float = math.nan
+    interval_s: float = 0.01        # gauge: simulated time between samples
+
+
+@dataclass
 class Time:
     end_s: float = 1.0              # simulated end time
     cfl: float = 0.2                # Courant coefficient: dt <= cfl h / (c_s + |v|max)
@@ -157,6 +174,8 @@ class Scene:
     physics: Physics = field(default_factory=Physics)
     walls: Walls = field(default_factory=Walls)
     fluid: list = field(default_factory=list)     # [[fluid]] blocks (FluidBlock)
+    probes: list = field(default_factory=list)    # [[probes]]: points sampled for p, vx, vy (Probe)
+    gauges: list = field(default_factory=list)    # [[gauges]]: free-surface elevation above an x (Gauge)
     time: Time = field(default_factory=Time)
     inflow: Inflow = field(default_factory=Inflow)
     outflow: Outflow = field(default_factory=Outflow)
@@ -191,8 +210,8 @@ class Scene:
             if dataclasses.is_dataclass(v):
                 for g in dataclasses.fields(v):
                     out[f"{f.name}.{g.name}"] = getattr(v, g.name)
-            elif f.name == "fluid":
-                out["fluid"] = json.dumps([dataclasses.asdict(b) for b in v])
+            elif f.name in ("fluid", "probes", "gauges"):
+                out[f.name] = json.dumps([dataclasses.asdict(b) for b in v])
             else:
                 out[f.name] = v
         return out
@@ -208,7 +227,8 @@ SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
             "profiles": Profiles, "density_filter": DensityFilterParams,
             "hydrostatic_reinit": HydrostaticReinitParams, "checkpoint": Checkpoint,
             "guard": Guard}
-TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list}
+TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
+ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 H_OVER_DX_RANGE = (0.8, 2.5)
 
@@ -282,10 +302,10 @@ def from_dict(data, path="<scene>") -> Scene:
         if key in SECTIONS:
             setattr(scene, key, _section(path, key, SECTIONS[key], value))
         elif key in TOP_KEYS:
-            if key == "fluid":
+            if key in ARRAYS:
                 if not isinstance(value, list):
-                    raise SceneError(path, "fluid", "must be an array of tables [[fluid]]")
-                scene.fluid = [_section(path, f"fluid[{i}]", FluidBlock, b) for i, b in enumerate(value)]
+                    raise SceneError(path, key, f"must be an array of tables [[{key}]]")
+                setattr(scene, key, [_section(path, f"{key}[{i}]", ARRAYS[key], b) for i, b in enumerate(value)])
             else:
                 setattr(scene, key, _typed(path, key, value, getattr(scene, key)))
         else:
@@ -443,6 +463,7 @@ def validate(scene: Scene, path):
                          f"c_s = {scene.c_s:.3g} m/s), below the floor {t.dt_min_s:.3g} s: the run would take "
                          f"{t.end_s / dt0:.3g} steps; coarsen particles.dx_m, lower physics.max_speed_m_s or "
                          f"sound_speed_factor, or lower time.dt_min_s if this is meant")
+    _validate_samplers(scene, path)
     o = scene.output
     allowed_fields = ("x", "y", "vx", "vy", "rho", "p", "mass", "id")
     for fname in o.fields:
@@ -452,3 +473,34 @@ def validate(scene: Scene, path):
         raise SceneError(path, "output.progress_interval_s", f"must be > 0 (got {o.progress_interval_s})")
     if not o.folder:
         raise SceneError(path, "output.folder", "must not be empty")
+
+
+NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-")
+
+
+def _validate_samplers(scene, path):
+    """[[probes]] and [[gauges]]: names unique and usable as HDF5 groups,
+    points inside the domain, positive intervals; a gauge's y range defaults
+    to the domain's."""
+    d = scene.domain
+    seen = set()
+    for key in ("probes", "gauges"):
+        for i, s in enumerate(getattr(scene, key)):
+            where = f"{key}[{i}]"
+            if not s.name or not set(s.name) <= NAME_CHARS:
+                raise SceneError(path, f"{where}.name", f"must be a non-empty name of letters, digits, _ and - (got {s.name!r})")
+            if (key, s.name) in seen:
+                raise SceneError(path, f"{where}.name", f"{s.name!r} names two {key}")
+            seen.add((key, s.name))
+            if not s.interval_s > 0:
+                raise SceneError(path, f"{where}.interval_s", f"must be > 0 (got {s.interval_s})")
+            if not d.x_min_m <= s.x_m <= d.x_max_m:
+                raise SceneError(path, f"{where}.x_m", f"must lie in the domain's x range [{d.x_min_m}, {d.x_max_m}] (got {s.x_m})")
+            if key == "probes" and not d.y_min_m <= s.y_m <= d.y_max_m:
+                raise SceneError(path, f"{where}.y_m", f"must lie in the domain's y range [{d.y_min_m}, {d.y_max_m}] (got {s.y_m})")
+            if key == "gauges":
+                s.y_min_m = d.y_min_m if math.isnan(s.y_min_m) else s.y_min_m
+                s.y_max_m = d.y_max_m if math.isnan(s.y_max_m) else s.y_max_m
+                if not d.y_min_m <= s.y_min_m < s.y_max_m <= d.y_max_m:
+                    raise SceneError(path, f"{where}.y_max_m", f"need domain.y_min_m <= y_min_m < y_max_m <= domain.y_max_m "
+                                                               f"(got {s.y_min_m}, {s.y_max_m}; domain {d.y_min_m}, {d.y_max_m})")

@@ -51,7 +51,7 @@ class Simulation:
         self.rebalance_every = 50
         self.rebalance_threshold = 1.2
         self.rebalances = 0
-        self._writer = self._prof = None
+        self._writer = self._prof = self._probes = None
         self._next_snap = self._next_prof = math.inf
         self._resume = None          # writer positions from a checkpoint (restore)
         ck = scene.checkpoint
@@ -95,7 +95,8 @@ class Simulation:
         w, p = self._writer, self._prof
         return dict(snap_count=w.count if w else 0, snap_index=[list(r) for r in w.index] if w else [],
                     next_snap=self._next_snap if w else None, prof_count=p.count if p else 0,
-                    next_prof=self._next_prof if p else None)
+                    next_prof=self._next_prof if p else None,
+                    probes=self._probes.state() if self._probes else None)
 
     def restore(self, path):
         """Continue from a checkpoint file: particles, time, step, effects, writers.
@@ -197,8 +198,13 @@ class Simulation:
                     self._prof.record(st.t, self.fluid)
                 self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
                     st.t + sc.profiles.interval_s)
+            if sc.probes or sc.gauges:
+                from .probes import ProbeRecorder
+                self._probes = ProbeRecorder(self.folder, sc, d, st.t, resume=r.get("probes") if r else None)
+                self._probes.maybe_record(st.t, self.fluid)    # a restart: nothing is due at its checkpoint's t
         writer = self._writer if write else None
         prof = self._prof if write else None
+        probes = self._probes if write else None
         interval, p_int = sc.output.snapshot_interval_s, sc.profiles.interval_s
         wall0 = time.perf_counter()
         last_print = wall0
@@ -221,6 +227,8 @@ class Simulation:
             if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
                 prof.record(st.t, self.fluid)
                 self._next_prof += p_int
+            if probes is not None:
+                probes.maybe_record(st.t, self.fluid)
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together

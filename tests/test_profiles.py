@@ -1,10 +1,13 @@
 """Longitudinal profiles in HDF5: 1 rank = 2 ranks (mpio) = 2 ranks (gathered), and
 a killed run keeps every record written so far."""
+import csv
+import math
 import os
 import signal
 import subprocess
 import sys
 import time
+import warnings
 
 import h5py
 import numpy as np
@@ -36,6 +39,7 @@ def runs(tmp_path_factory):
         r = mpirun(n, ["-m", "mpisph", "run", SCENE, "--out", base / tag], env=env)
         assert r.returncode == 0, r.stdout + r.stderr
         res[tag] = read(base / tag)
+    res["folder"] = base / "one"
     return res
 
 
@@ -94,3 +98,39 @@ def test_killed_run_keeps_its_records(tmp_path):
         # the kill may land inside the write of row k (written, flushed, not yet counted); none after it
         assert np.all(np.isnan(h["time"][k + 1:]))
     assert '"status": "running"' in (tmp_path / "k" / "run.json").read_text()
+
+
+def test_station_table_is_the_window_mean_of_the_records(runs, tmp_path):
+    """scripts/profiles.py --window --csv: per wet station the time mean of
+    profiles.h5 over the window, WSE - bed = h / cos(theta), EGL - WSE =
+    V^2 / 2g, the injected q near the inlet; a window without records is
+    refused (exit 2, no table written)."""
+    p, path = runs["one"], runs["folder"] / "profiles.h5"
+    out = tmp_path / "stations.csv"
+    r = subprocess.run([sys.executable, ROOT / "scripts" / "profiles.py", path, "--window", "2", "3",
+                        "--csv", out, "--png", tmp_path / "p.png"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(out.open()))
+    col = {k: np.array([float(row[k]) for row in rows]) for k in rows[0]}
+    rec = (p["time"] >= 2) & (p["time"] <= 3)
+    wet = np.isfinite(p["depth"][rec]).any(0)
+    assert np.array_equal(col["x_m"], np.round(p["x"][wet], 6)) and rec.sum() == 5
+    sd = {"depth_m": "depth_sd_m", "velocity_m_s": "velocity_sd_m_s", "q_m2_s": "q_sd_m2_s", "froude": "froude_sd"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)          # stations dry for part of the window
+        for k, name in (("depth_m", "depth"), ("velocity_m_s", "velocity"), ("q_m2_s", "discharge"),
+                        ("froude", "froude")):
+            assert np.allclose(col[k], np.nanmean(p[name][rec], 0)[wet], rtol=1e-5, atol=1e-6), k
+            assert np.allclose(col[sd[k]], np.nanstd(p[name][rec], 0)[wet], rtol=1e-5, atol=1e-6), k
+    theta = math.atan(0.01)
+    assert np.allclose(col["bed_m"], -col["x_m"] * math.sin(theta), rtol=1e-5, atol=1e-6)
+    assert np.allclose(col["wse_m"] - col["bed_m"], col["depth_m"] / math.cos(theta), atol=2e-6)
+    assert np.allclose(col["egl_m"] - col["wse_m"], col["velocity_m_s"] ** 2 / (2 * 9.81), atol=2e-6)
+    near = (col["x_m"] > 1) & (col["x_m"] < 3)
+    assert np.mean(col["q_m2_s"][near]) == pytest.approx(1.0, rel=0.1) and np.all(col["froude"][near] > 1)
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    bad = tmp_path / "bad.csv"
+    r = subprocess.run([sys.executable, ROOT / "scripts" / "profiles.py", path, "--window", "5", "6", "--csv", bad],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "--window 5 6" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert not bad.exists()
