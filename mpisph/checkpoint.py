@@ -188,13 +188,18 @@ def read(path):
 
 def incompatible(resolved_ck, scene):
     """Scene keys that differ between a checkpoint and a scene (those a
-    restart may change excluded): a list of (key, checkpoint's, scene's)."""
+    restart may change excluded): a list of (key, checkpoint's, scene's).
+    A key that the checkpoint lacks (written before the key existed) stands
+    for its default: a scene that leaves it at the default is compatible."""
+    from .scene import Scene
     now = json.loads(json.dumps(scene.resolved(), default=str))
+    default = json.loads(json.dumps(Scene().resolved(), default=str))
     out = []
     for k in sorted(set(resolved_ck) | set(now)):
         if any(k == m or (m.endswith(".") and k.startswith(m)) for m in MAY_CHANGE):
             continue
-        if resolved_ck.get(k) != now.get(k):
+        then = resolved_ck.get(k, default.get(k))
+        if then != now.get(k):
             out.append((k, resolved_ck.get(k), now.get(k)))
     return out
 

@@ -214,3 +214,18 @@ def test_each_rank_reads_only_its_slab_of_a_checkpoint(runs):
         ids.append(mine["id"])
     ids = np.concatenate(ids)
     assert len(ids) == len(np.unique(ids)) == len(every["id"])
+
+
+def test_a_key_newer_than_the_checkpoint_stands_for_its_default():
+    """A checkpoint written before a scene key existed ([[probes]] here) is
+    compatible with a scene that leaves the key at its default, and not with
+    one that sets it."""
+    import tomllib
+    from mpisph.scene import from_dict, load
+    sc = load(SCENE)
+    old = json.loads(json.dumps(sc.resolved(), default=str))
+    del old["probes"], old["gauges"]
+    assert checkpoint.incompatible(old, sc) == []
+    d = tomllib.loads(SCENE.read_text())
+    d["probes"] = [{"name": "p", "x_m": 1.0, "y_m": 0.2}]
+    assert [k for k, *_ in checkpoint.incompatible(old, from_dict(d, SCENE))] == ["probes"]
