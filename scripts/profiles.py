@@ -54,6 +54,19 @@ def read(path):
     return out
 
 
+def bed_angle(d):
+    """theta, the bed's angle below the horizontal, from the scene's gravity."""
+    gx, gy = d["scene"]["physics"]["gravity_m_s2"]
+    return math.atan2(gx, -gy)
+
+
+def bed_and_surface(d, x, depth):
+    """(z_b, WSE) at stations x for depths normal to the bed (see the module doc)."""
+    theta = bed_angle(d)
+    bed = -x * math.sin(theta)
+    return bed, bed + depth / math.cos(theta)
+
+
 def station_table(d, window=None):
     """Per-station means and spreads over the window (see the module doc): a
     dict of arrays named as COLUMNS (dry stations dropped), and the window used."""
@@ -64,8 +77,7 @@ def station_table(d, window=None):
     rec = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
     if not rec.any():
         raise ProfileError(f"--window {t0:g} {t1:g} holds no record (records from t = {t[0]:.4g} to {t[-1]:.4g} s)")
-    gx, gy = d["scene"]["physics"]["gravity_m_s2"]
-    g, theta = math.hypot(gx, gy), math.atan2(gx, -gy)
+    g, theta = math.hypot(*d["scene"]["physics"]["gravity_m_s2"]), bed_angle(d)
     h, v, q, fr = (d[k][rec] for k in ("depth", "velocity", "discharge", "froude"))
     wet = np.isfinite(h).any(0)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
@@ -74,8 +86,7 @@ def station_table(d, window=None):
         s = {k: np.nanstd(a, 0)[wet] for k, a in (("h", h), ("v", v), ("q", q), ("fr", fr))}
         egl_sd = np.nanstd(h / math.cos(theta) + v * v / (2 * g), 0)[wet]
     x = d["x"][wet]
-    bed = -x * math.sin(theta)
-    wse = bed + m["h"] / math.cos(theta)
+    bed, wse = bed_and_surface(d, x, m["h"])
     tab = dict(x_m=x, bed_m=bed, wse_m=wse, wse_sd_m=s["h"] / math.cos(theta),
                egl_m=wse + m["v"] ** 2 / (2 * g), egl_sd_m=egl_sd, depth_m=m["h"], depth_sd_m=s["h"],
                velocity_m_s=m["v"], velocity_sd_m_s=s["v"], q_m2_s=m["q"], q_sd_m2_s=s["q"],
@@ -101,15 +112,13 @@ def plot(d, tab, window, nrec, png, times=()):
     for c in COLUMNS:
         full[c][idx] = tab[c]
     fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True, height_ratios=(2, 1.2, 1))
-    gx, gy = d["scene"]["physics"]["gravity_m_s2"]
-    theta = math.atan2(gx, -gy)
-    a1.plot(x, -x * math.sin(theta), color="saddlebrown", lw=1.5, label="bed")
+    a1.plot(x, bed_and_surface(d, x, 0.0)[0], color="saddlebrown", lw=1.5, label="bed")
     a1.fill_between(x, full["wse_m"] - full["wse_sd_m"], full["wse_m"] + full["wse_sd_m"], color="tab:blue", alpha=0.25)
     a1.plot(x, full["wse_m"], color="tab:blue", label="water surface (WSE)")
     a1.plot(x, full["egl_m"], color="tab:red", ls="--", label="energy grade line (EGL)")
     for ti in times:
         r = int(np.argmin(np.abs(d["time"] - ti)))
-        a1.plot(x, -x * math.sin(theta) + d["depth"][r] / math.cos(theta), lw=0.6, label=f"WSE at t = {d['time'][r]:.3g} s")
+        a1.plot(x, bed_and_surface(d, x, d["depth"][r])[1], lw=0.6, label=f"WSE at t = {d['time'][r]:.3g} s")
     a1.set_ylabel("elevation (m)")
     a1.legend(fontsize=8, loc="upper right")
     a2.fill_between(x, full["velocity_m_s"] - full["velocity_sd_m_s"], full["velocity_m_s"] + full["velocity_sd_m_s"],
