@@ -105,13 +105,14 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
-               extra_effects=(), sound_speed_factor=10.0):
+               extra_effects=(), sound_speed_factor=10.0, friction_count="particle"):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
     appended to the effects (e.g. the density filter and the hydrostatic
     re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
-    c_s = factor x max_speed (max_speed = SPEED_MARGIN x V)."""
+    c_s = factor x max_speed (max_speed = SPEED_MARGIN x V), ``friction_count``
+    is walls.friction_count (E17 once per particle, or once per wall pair)."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
@@ -148,6 +149,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f"max_speed_m_s = {v_max:.4g}", f"sound_speed_factor = {sound_speed_factor:g}",
         "",
         "[walls]", f"dxc_m = {0.4 * dx:.6g}", "d0_m2_s2 = 10.0", f"c_rough = {d['c_rough']:.6g}",
+        *([f'friction_count = "{friction_count}"'] if friction_count != "particle" else []),
         f"segments = [[{x0:g}, 0.0, {x1:g}, 0.0]]",
         "",
     ]

@@ -66,6 +66,7 @@ class Walls:
     start_gap_over_r0: float = 0.9  # fluid particles that start closer than this * r0 to a wall particle are moved out to it (0: off)
     segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
     c_rough: float = 0.0            # friction: E17 roughness coefficient C_rough (dimensionless)
+    friction_count: str = "particle"  # friction: E17 once per fluid particle near a wall ("particle") or once per wall particle within r0 ("pair")
 
 
 @dataclass
@@ -230,6 +231,7 @@ SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
+FRICTION_COUNTS = ("particle", "pair")
 H_OVER_DX_RANGE = (0.8, 2.5)
 
 
@@ -387,6 +389,9 @@ def validate(scene: Scene, path):
             raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
     if w.c_rough < 0:
         raise SceneError(path, "walls.c_rough", f"must be >= 0 (got {w.c_rough})")
+    if w.friction_count not in FRICTION_COUNTS:
+        raise SceneError(path, "walls.friction_count",
+                         f"unknown {w.friction_count!r}; allowed: {', '.join(FRICTION_COUNTS)}")
     if "inflow" in effects:
         c = scene.inflow
         for key in ("discharge_m2s", "depth_m"):

@@ -90,6 +90,8 @@ def main(argv=None):
     ap.add_argument("--add-effects", nargs="+", default=[], choices=("density_filter", "hydrostatic_reinit"),
                     help="effects added to every reach (the paper's pressure regularisation)")
     ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V")
+    ap.add_argument("--friction-count", choices=("particle", "pair"), default="particle",
+                    help="E17 once per fluid particle near a wall, or once per wall particle within r0")
     ap.add_argument("--out", default="runs/table1")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--analyse-only", action="store_true", help="analyse existing runs, run nothing")
@@ -106,7 +108,8 @@ def main(argv=None):
         wall = math.nan
         if not a.analyse_only:
             text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}", a.alpha,
-                               extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor)
+                               extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
+                               friction_count=a.friction_count)
             t0 = time.perf_counter()
             run_row(text, folder, comm)
             wall = time.perf_counter() - t0

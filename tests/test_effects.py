@@ -23,12 +23,12 @@ def counted(monkeypatch):
             calls[_name] += 1
             return _orig(*a, **k)
         monkeypatch.setattr(pairs, kname, wrapper)
-    # the wall pass computes E6 and/or E17 by its flags (..., lj, friction, ax, ay)
+    # the wall pass computes E6 and/or E17 by its flags (..., lj, friction, per_pair, ax, ay)
     original = kwalls.wall_forces
 
     def walls(*a, _orig=original):
-        calls["lennard_jones_walls"] += bool(a[-4])
-        calls["friction"] += bool(a[-3])
+        calls["lennard_jones_walls"] += bool(a[-5])
+        calls["friction"] += bool(a[-4])
         return _orig(*a)
     monkeypatch.setattr(kwalls, "wall_forces", walls)
     from mpisph.effects import gravity, damping
@@ -77,3 +77,28 @@ def test_registry_declares_reads_and_writes():
     for name, cls in effects.EFFECTS.items():
         assert cls.name == name and cls.writes
         assert set(cls.reads) <= {"x", "y", "vx", "vy", "rho", "mass"}
+
+
+@pytest.mark.parametrize("height", [0.02, 0.05, 0.09])
+def test_friction_once_per_particle_or_once_per_wall_pair(height):
+    """E17 on one fluid particle above a bed row (dxc = 0.04, r0 = 0.1): the
+    "particle" count gives -(C_rough / r0) |v| v whatever the number of wall
+    particles within r0; the "pair" count gives that times their number."""
+    import numpy as np
+    r0, c_rough, dxc = 0.1, 0.004, 0.04
+    wx = np.arange(-10, 11) * dxc
+    wy = np.zeros_like(wx)
+    within = int(np.sum(wx ** 2 + height ** 2 < r0 ** 2))
+    assert within >= 3
+    vx, vy = np.array([3.0]), np.array([-0.5])
+    speed = np.hypot(vx[0], vy[0])
+    expected = -(c_rough / r0) * speed * np.array([vx[0], vy[0]])
+    for per_pair, factor in ((False, 1), (True, within)):
+        ax, ay = np.zeros(1), np.zeros(1)
+        _, _, fx, fy, n = kwalls.wall_forces(
+            np.array([0]), 1, np.array([0, wx.size]), np.arange(wx.size), np.array([0.0]), np.array([height]),
+            vx, vy, wx, wy, np.zeros_like(wx), np.ones_like(wx), np.array([2.0]),
+            r0, 10.0, 4.0, 2.0, 0.02 * r0, c_rough, False, True, per_pair, ax, ay)
+        assert n == 1
+        np.testing.assert_allclose([ax[0], ay[0]], factor * expected, rtol=1e-12)
+        np.testing.assert_allclose([fx, fy], 2.0 * factor * expected, rtol=1e-12)

@@ -56,6 +56,7 @@ BAD = [
     ("kernel", {"particles.kernel": "cubic"}, "particles.kernel", "allowed: gaussian, wendland_c2"),
     ("type", {"physics.alpha": "lots"}, "physics.alpha", "must be a number"),
     ("gravity", {"physics.gravity_m_s2": [0.0]}, "physics.gravity_m_s2", "list of 2"),
+    ("friction_count", {"walls.friction_count": "wall"}, "walls.friction_count", "allowed: particle, pair"),
     ("start_gap", {"walls.start_gap_over_r0": 1.5}, "walls.start_gap_over_r0", "must lie in [0, 1]"),
     ("level_weight", {"hydrostatic_reinit.level_weight": -0.1}, "hydrostatic_reinit.level_weight",
      "must lie in [0, 1]"),

@@ -6,7 +6,9 @@ E17: a_f = -(C_rough / r0) |v|^2 v / |v|  (from E16, tau_f = rho C_rough |v|^2).
 Choice (METHOD.md leaves it open): the acceleration is applied **once per fluid
 particle**, however many wall particles lie within r0, which keeps E17 a
 stress on the particle's wall-facing area rather than one that grows with the
-wall-particle spacing dxc.
+wall-particle spacing dxc.  ``walls.friction_count = "pair"`` applies it once
+per wall particle within r0 instead (the other reading, for the experiment of
+docs/alpha_law.md; not calibrated).
 """
 from ..kernels import walls as kwalls
 from .base import Effect, ForceTally
@@ -22,6 +24,7 @@ class Friction(Effect):
         super().__init__(scene)
         self.r0 = scene.r0
         self.c_rough = scene.walls.c_rough
+        self.per_pair = scene.walls.friction_count == "pair"
         self.tally = ForceTally()   # local friction force and impulse (N/m, N s/m)
         self.touching = 0           # local fluid particles within r0 of a wall, last stage
         self.decomp = None
@@ -33,7 +36,7 @@ class Friction(Effect):
         return self.r0
 
     def rates(self, ctx):
-        _, _, fx, fy, n = kwalls.wall_forces(*self.wall_args(ctx), self.c_rough, False, True,
+        _, _, fx, fy, n = kwalls.wall_forces(*self.wall_args(ctx), self.c_rough, False, True, self.per_pair,
                                              ctx.fluid.ax, ctx.fluid.ay)
         self.tally.add_stage(fx, fy)
         self.touching = n

@@ -70,7 +70,7 @@ class WallForces(Fused):
 
     def rates(self, ctx):
         lj_x, lj_y, fr_x, fr_y, n = kwalls.wall_forces(*self.lj.wall_args(ctx), self.fr.c_rough, True, True,
-                                                       ctx.fluid.ax, ctx.fluid.ay)
+                                                       self.fr.per_pair, ctx.fluid.ax, ctx.fluid.ay)
         self.lj.tally.add_stage(lj_x, lj_y)
         self.fr.tally.add_stage(fr_x, fr_y)
         self.fr.touching = n

@@ -26,7 +26,7 @@ class LennardJonesWalls(Effect):
         return self.r0
 
     def rates(self, ctx):
-        fx, fy, _, _, _ = kwalls.wall_forces(*self.wall_args(ctx), 0.0, True, False, ctx.fluid.ax, ctx.fluid.ay)
+        fx, fy, _, _, _ = kwalls.wall_forces(*self.wall_args(ctx), 0.0, True, False, False, ctx.fluid.ax, ctx.fluid.ay)
         self.tally.add_stage(fx, fy)
 
     def end_step(self, stepper):

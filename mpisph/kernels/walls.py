@@ -11,7 +11,7 @@ from ..jit import pjit, prange
 
 @pjit
 def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
-                r0, d0, p1, p2, r_floor, c_rough, lj, friction, ax, ay):
+                r0, d0, p1, p2, r_floor, c_rough, lj, friction, per_pair, ax, ay):
     """Add E6 (when ``lj``) and E17 (when ``friction``) to (ax, ay) of the owned
     particles ``near[:n_near]``, whose wall neighbours (within r0 plus the
     list's skin) are ``wnbr[start[s]:start[s + 1]]``.
@@ -24,7 +24,8 @@ def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
     unit normal (pointing into the fluid) is used instead.
 
     E17: a particle with at least one wall particle within r0 gets
-    a_f = -(C_rough / r0) |v| v, once (mpisph.effects.friction says why).
+    a_f = -(C_rough / r0) |v| v, once (mpisph.effects.friction says why), or,
+    when ``per_pair``, once per wall particle within r0.
 
     Returns (E6 force x, y; E17 force x, y) on these particles (N per metre
     of width: the walls' reaction, for the stress balance E7) and the number
@@ -73,8 +74,9 @@ def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
         if friction and cnt > 0:
             speed = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
             # E17: |a_f| = C_rough |v|^2 / r0, against v
-            f_x = -k_f * speed * vx[i]
-            f_y = -k_f * speed * vy[i]
+            k_i = k_f * cnt if per_pair else k_f
+            f_x = -k_i * speed * vx[i]
+            f_y = -k_i * speed * vy[i]
             ax[i] += f_x
             ay[i] += f_y
             fr_x += mass[i] * f_x
