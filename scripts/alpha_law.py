@@ -2,6 +2,11 @@
 the figures of periodic-reach runs that tell the explanations apart.
 
     .venv/bin/python scripts/alpha_law.py RUN_DIR [RUN_DIR ...] [--csv F] [--md F] [--png F]
+    .venv/bin/python scripts/alpha_law.py RUN_DIR [RUN_DIR ...] --layers X0 X1
+
+--layers prints, for any run with snapshots.h5 (a developing channel too),
+the layers of one dx above the bed over X0 <= x < X1: height, mean vx and
+particles per metre (where the friction band and the flow above it sit).
 
 Each RUN_DIR is a reach run by scripts/table1.py (profiles.h5, snapshots.h5,
 scene.toml).  Per run, over the last quarter of its records (as
@@ -14,12 +19,16 @@ mpisph.analysis):
 * a/v* from the whole reach: every particle of the last two snapshots, in
   layers of one dx from the bed (the station averages 5 columns; the reach
   has all of them);
+* band/m: fluid particles within r0 of the bed (y < r0 above the straight
+  bed row at y = 0, the particles E17 acts on) per metre of bed, mean over
+  the last two snapshots;
 * u'/v*: the standard deviation of vx within each layer about the layer's
   mean, averaged over the layers below 0.9 H, over v* (E10): the particle
   disorder that the density filter and re-initialisation are meant to calm.
 
 --png draws n and a/v* against alpha, one line per model variant (the
-effects added, and c_s when it is not 10 x max speed), over the paper's
+effects added, c_s when it is not 10 x max speed, h/dx when it is not 1.5,
+the friction count when it is "pair"), over the paper's
 values for the runs' C_rough and q (Table 2 rows, and Table 1's at
 alpha = 0.01; n paper from E8 with the paper's H, as scripts/table1.py).
 
@@ -41,13 +50,40 @@ sys.path.insert(0, str(ROOT))
 from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
 
 
-def reach_layers(folder, dx, depth, last=2):
-    """Per layer of one dx from the bed, over the last ``last`` snapshots:
-    (mean height, mean vx, std of vx about the layer mean)."""
+def last_snapshots(folder, last=2, x_range=None):
+    """(y, vx, number of snapshots) of every particle of the last ``last``
+    snapshots, those with x in ``x_range`` = (x0, x1) when given."""
+    ys, vxs = [], []
     with h5py.File(Path(folder) / "snapshots.h5", "r") as h:
         names = sorted(k for k in h if k.startswith("snap_"))[-last:]
-        y = np.concatenate([h[k]["y"][:] for k in names])
-        vx = np.concatenate([h[k]["vx"][:] for k in names])
+        for k in names:
+            keep = slice(None)
+            if x_range is not None:
+                x = h[k]["x"][:]
+                keep = (x >= x_range[0]) & (x < x_range[1])
+            ys.append(h[k]["y"][:][keep])
+            vxs.append(h[k]["vx"][:][keep])
+    return np.concatenate(ys), np.concatenate(vxs), len(names)
+
+
+def layer_table(folder, x_range, dx, last=2):
+    """Per layer of one dx from the bed (y = 0), over x in ``x_range`` and the
+    last ``last`` snapshots: (layer, mean height, mean vx, particles per metre)."""
+    y, vx, snaps = last_snapshots(folder, last, x_range)
+    layer = np.floor(y / dx).astype(np.int64)
+    keep = layer >= 0
+    layer, y, vx = layer[keep], y[keep], vx[keep]
+    cnt = np.bincount(layer)
+    ok = np.flatnonzero(cnt)
+    z = np.bincount(layer, y)[ok] / cnt[ok]
+    u = np.bincount(layer, vx)[ok] / cnt[ok]
+    return [(int(k), float(zk), float(uk), cnt[k] / (snaps * (x_range[1] - x_range[0])))
+            for k, zk, uk in zip(ok, z, u)]
+
+
+def reach_layers(y, vx, dx, depth):
+    """Per layer of one dx from the bed: (mean height, mean vx, std of vx
+    about the layer mean)."""
     layer = np.floor(y / dx).astype(np.int64)
     keep = (layer >= 0) & (y < 0.9 * depth)
     layer, y, vx = layer[keep], y[keep], vx[keep]
@@ -68,11 +104,12 @@ def experiment(folder):
     dx, H, us, ks = res["dx"], res["depth"], res["u_star"], res["ks"]
     r0 = scene["walls"].get("r0_over_dx", 1.0) * dx
     # the row's q: the last field of scripts/table1.py's folder name (row_[alpha_]C_rough_q)
-    out = dict(run=folder.name, alpha=res["alpha"], c_rough=res["c_rough"], q=float(folder.name.split("_")[-1]),
+    out = dict(run=f"{folder.parent.name}/{folder.name}", alpha=res["alpha"], c_rough=res["c_rough"], q=float(folder.name.split("_")[-1]),
                c_s_default=10.0 * scene["physics"]["max_speed_m_s"],
                effects="+".join(e for e in scene["effects"] if e in ("density_filter", "hydrostatic_reinit")) or "-",
                c_s=scene["physics"]["sound_speed_factor"] * scene["physics"]["max_speed_m_s"],
-               h_over_dx=scene["particles"]["h_over_dx"], H=H, V=res["velocity"], n=res["manning_n"], u_star=us,
+               h_over_dx=scene["particles"]["h_over_dx"], count=scene["walls"].get("friction_count", "particle"),
+               H=H, V=res["velocity"], n=res["manning_n"], u_star=us,
                a_station=(res["profile"] or {}).get("a_over_u_star", math.nan))
     out["alpha_cs_h"] = out["alpha"] * out["c_s"] * out["h_over_dx"] * dx
     try:
@@ -80,17 +117,44 @@ def experiment(folder):
         out["a_station_no_band"] = (band["profile"] or {}).get("a_over_u_star", math.nan)
     except AnalysisError:
         out["a_station_no_band"] = math.nan
-    z, u, sd = reach_layers(folder, dx, H)
+    y, vx, snaps = last_snapshots(folder)
+    z, u, sd = reach_layers(y, vx, dx, H)
+    length = scene["domain"]["x_max_m"] - scene["domain"]["x_min_m"]
+    out["band_per_m"] = float(np.sum((y >= 0) & (y < r0))) / (snaps * length)
     fit = z > 0
     out["a_reach"] = fit_log_law(z[fit], u[fit], ks)[0] / us if fit.sum() >= 2 else math.nan
     out["u_prime"] = float(np.mean(sd)) / us if sd.size else math.nan
     out["layers"] = int(z.size)
+    # row_C_q is a Table 1 row (whatever alpha the run used), row_alpha_C_q a Table 2 row
+    table2 = len(folder.name.split("_")) == 4
+    out["n_paper"], out["a_paper"] = paper_row(out["c_rough"], out["q"], out["alpha"] if table2 else None)
+    out["n_error"] = out["n"] / out["n_paper"] - 1.0
     return out
 
 
-COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"),
-           ("H", "{:.3f}"), ("V", "{:.3f}"), ("n", "{:.5f}"), ("a_station", "{:.2f}"),
-           ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"), ("layers", "{}")]
+def paper_row(c_rough, q, alpha=None):
+    """(n, a/v*) of the paper's row, as scripts/table1.py compares them: the
+    Table 1 row of C_rough and q (alpha None: its n column), or the Table 2
+    row of alpha, C_rough and q (E8 with the paper's H: Table 2 gives no n);
+    NaN where the paper has no such row."""
+    name = "table1_calibration.csv" if alpha is None else "table2_calibration.csv"
+    with open(ROOT / "cases" / "reference" / name) as fh:
+        for r in csv.DictReader(fh):
+            r = {k: float(v) for k, v in r.items()}
+            if abs(r["c_rough"] - c_rough) > 1e-12 or abs(r["q_m2s"] - q) > 1e-12:
+                continue
+            if "manning_n" in r:
+                return r["manning_n"], r["a_ms"] / r["u_star_ms"]
+            if abs(r["alpha"] - alpha) < 1e-12:
+                h = r["depth_m"]
+                return h ** (2 / 3) * 0.01 ** 0.5 / (q / h), r["a_over_u_star"]
+    return math.nan, math.nan
+
+
+COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("h_over_dx", "{:g}"), ("count", "{}"),
+           ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"), ("H", "{:.3f}"), ("V", "{:.3f}"), ("n", "{:.5f}"),
+           ("n_paper", "{:.5f}"), ("n_error", "{:+.1%}"), ("a_station", "{:.2f}"), ("a_paper", "{:.2f}"), ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"),
+           ("band_per_m", "{:.1f}"), ("layers", "{}")]
 
 
 def paper_points(c_rough, q, s0=0.01):
@@ -109,39 +173,66 @@ def paper_points(c_rough, q, s0=0.01):
     return sorted(pts)
 
 
+def variant(r):
+    """The legend label of a run's model variant."""
+    label = r["effects"] if r["effects"] != "-" else "no regularisation"
+    if abs(r["c_s"] / r["c_s_default"] - 1) > 1e-6:
+        label += f", c_s x {r['c_s'] / r['c_s_default']:g}"
+    if r["h_over_dx"] != 1.5:
+        label += f", h = {r['h_over_dx']:g} dx"
+    if r["count"] != "particle":
+        label += ", friction per wall pair"
+    return label
+
+
 def plot(rows, png):
+    """n and a/v* against alpha: one row of panels per (C_rough, q), one line
+    per model variant, over the paper's points."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    ref = paper_points(rows[0]["c_rough"], rows[0]["q"])
-    for ax, k in ((a1, 1), (a2, 2)):
-        ax.plot([p[0] for p in ref], [p[k] for p in ref], "ks-", label="paper")
-    groups = {}
-    for r in rows:
-        label = r["effects"] if r["effects"] != "-" else "no regularisation"
-        if abs(r["c_s"] / r["c_s_default"] - 1) > 1e-6:
-            label += f", c_s x {r['c_s'] / r['c_s_default']:g}"
-        groups.setdefault(label, []).append(r)
-    for label, rs in groups.items():
-        rs = sorted(rs, key=lambda r: r["alpha"])
-        a1.plot([r["alpha"] for r in rs], [r["n"] for r in rs], "o-" if len(rs) > 1 else "o", label=label)
-        a2.plot([r["alpha"] for r in rs], [r["a_station"] for r in rs], "o-" if len(rs) > 1 else "o", label=label)
-    for ax, name in ((a1, "Manning n"), (a2, "a / v* (E19 fit at the station)")):
-        ax.set_xscale("symlog", linthresh=1e-3)
-        ax.set_xlabel("alpha")
-        ax.set_ylabel(name)
-    a1.legend(fontsize=7)
-    fig.suptitle(f"C_rough = {rows[0]['c_rough']:g}, q = {rows[0]['q']:g} m^2/s: periodic reaches, paper's depth", fontsize=9)
+    flows = sorted({(r["c_rough"], r["q"]) for r in rows}, key=lambda f: f[1])
+    fig, axes = plt.subplots(len(flows), 2, figsize=(11, 4 * len(flows)), squeeze=False)
+    for (a1, a2), (c_rough, q) in zip(axes, flows):
+        ref = paper_points(c_rough, q)
+        for ax, k in ((a1, 1), (a2, 2)):
+            ax.plot([p[0] for p in ref], [p[k] for p in ref], "ks-", lw=2, label="paper")
+        groups = {}
+        for r in rows:
+            if (r["c_rough"], r["q"]) == (c_rough, q):
+                groups.setdefault(variant(r), []).append(r)
+        for label, rs in groups.items():
+            rs = sorted(rs, key=lambda r: r["alpha"])
+            style = "o-" if len(rs) > 1 else "o"
+            a1.plot([r["alpha"] for r in rs], [r["n"] for r in rs], style, label=label)
+            a2.plot([r["alpha"] for r in rs], [r["a_station"] for r in rs], style, label=label)
+        for ax, name in ((a1, "Manning n"), (a2, "a / v* (E19 fit at the station)")):
+            ax.set_xscale("symlog", linthresh=1e-3)
+            ax.set_xlabel("alpha")
+            ax.set_ylabel(name)
+            ax.set_title(f"C_rough = {c_rough:g}, q = {q:g} m^2/s", fontsize=9)
+        a1.legend(fontsize=7)
+    fig.suptitle("periodic reaches filled to the paper's depth", fontsize=9)
     fig.tight_layout()
-    fig.savefig(png, dpi=120)
+    fig.savefig(png, dpi=110)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", help="run folders of scripts/table1.py")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
+    ap.add_argument("--layers", nargs=2, type=float, metavar=("X0", "X1"),
+                    help="print instead each run's layers of one dx (height, mean vx, particles per metre) "
+                         "over X0 <= x < X1 and the last two snapshots; any run with snapshots.h5")
+    ap.add_argument("--dx", type=float, default=0.1, help="layer thickness for --layers (m)")
     a = ap.parse_args(argv)
+    if a.layers:
+        for r in a.runs:
+            print(f"{r}: x in [{a.layers[0]:g}, {a.layers[1]:g}) m")
+            print("| layer | z (m) | vx (m/s) | particles per m |\n|---|---|---|---|")
+            for k, z, u, c in layer_table(r, a.layers, a.dx):
+                print(f"| {k} | {z:.3f} | {u:.3f} | {c:.1f} |")
+        return 0
     rows = []
     for r in a.runs:
         try:
