@@ -28,7 +28,7 @@ mpisph.analysis):
 
 --png draws n and a/v* against alpha, one line per model variant (the
 effects added, c_s when it is not 10 x max speed, h/dx when it is not 1.5,
-the friction count when it is "pair"), over the paper's
+the friction count when it is "pair", dx when it is not 0.1 m), over the paper's
 values for the runs' C_rough and q (Table 2 rows, and Table 1's at
 alpha = 0.01; n paper from E8 with the paper's H, as scripts/table1.py).
 
@@ -112,6 +112,7 @@ def experiment(folder):
                H=H, V=res["velocity"], n=res["manning_n"], u_star=us,
                a_station=(res["profile"] or {}).get("a_over_u_star", math.nan))
     out["alpha_cs_h"] = out["alpha"] * out["c_s"] * out["h_over_dx"] * dx
+    out["dx"] = dx
     try:
         band = analyse(folder / "profiles.h5", fit_z=(r0 / H, 0.9))
         out["a_station_no_band"] = (band["profile"] or {}).get("a_over_u_star", math.nan)
@@ -151,7 +152,7 @@ def paper_row(c_rough, q, alpha=None):
     return math.nan, math.nan
 
 
-COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("h_over_dx", "{:g}"), ("count", "{}"),
+COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), ("h_over_dx", "{:g}"), ("count", "{}"),
            ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"), ("H", "{:.3f}"), ("V", "{:.3f}"), ("n", "{:.5f}"),
            ("n_paper", "{:.5f}"), ("n_error", "{:+.1%}"), ("a_station", "{:.2f}"), ("a_paper", "{:.2f}"), ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"),
            ("band_per_m", "{:.1f}"), ("layers", "{}")]
@@ -182,6 +183,8 @@ def variant(r):
         label += f", h = {r['h_over_dx']:g} dx"
     if r["count"] != "particle":
         label += ", friction per wall pair"
+    if abs(r["dx"] - 0.1) > 1e-12:
+        label += f", dx = {r['dx']:g} m"
     return label
 
 
@@ -192,6 +195,7 @@ def plot(rows, png):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     flows = sorted({(r["c_rough"], r["q"]) for r in rows}, key=lambda f: f[1])
+    plt.rcParams["axes.prop_cycle"] = plt.cycler(color=plt.get_cmap("tab20").colors)
     fig, axes = plt.subplots(len(flows), 2, figsize=(11, 4 * len(flows)), squeeze=False)
     for (a1, a2), (c_rough, q) in zip(axes, flows):
         ref = paper_points(c_rough, q)
