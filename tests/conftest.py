@@ -78,6 +78,16 @@ def mpirun(nranks, args, timeout=240, env=None):
         pytest.fail(f"mpiexec hung: {' '.join(cmd)}\n{exc.stdout}\n{exc.stderr}")
 
 
+def mpirun_scene(d, folder, nranks, timeout=240):
+    """Write the scene dict ``d`` to FOLDER/scene.toml, run it with ``mpisph run``
+    on ``nranks`` ranks into FOLDER/run (which must succeed) and return that."""
+    import tomli_w
+    (folder / "scene.toml").write_text(tomli_w.dumps(d))
+    r = mpirun(nranks, ["-m", "mpisph", "run", folder / "scene.toml", "--out", folder / "run"], timeout=timeout)
+    assert r.returncode == 0, r.stdout + r.stderr
+    return folder / "run"
+
+
 def cli(args, timeout=120, cwd=None):
     """``python -m mpisph ARGS`` (one rank) as a subprocess."""
     e = dict(os.environ, NUMBA_NUM_THREADS="1")

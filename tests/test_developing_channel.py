@@ -8,9 +8,8 @@ import tomllib
 
 import numpy as np
 import pytest
-import tomli_w
 
-from conftest import CASES, mpirun
+from conftest import CASES, mpirun_scene
 
 H_NORMAL = 0.593          # Table 1, C_rough = 0.004, q = 2
 
@@ -25,11 +24,7 @@ def short_channel(tmp_path_factory):
     d["time"]["end_s"] = 12.0
     d["checkpoint"]["interval_s"] = 0.0
     d["output"]["snapshot_interval_s"] = 6.0
-    tmp = tmp_path_factory.mktemp("dev")
-    (tmp / "scene.toml").write_text(tomli_w.dumps(d))
-    r = mpirun(2, ["-m", "mpisph", "run", tmp / "scene.toml", "--out", tmp / "run"], timeout=240)
-    assert r.returncode == 0, r.stdout + r.stderr
-    return tmp / "run"
+    return mpirun_scene(d, tmp_path_factory.mktemp("dev"), 2, timeout=240)
 
 
 def test_mass_balance_is_exact(short_channel):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import tomli_w
 
-from conftest import CASES, ROOT, cli, mpirun
+from conftest import CASES, ROOT, cli, mpirun, mpirun_scene
 
 
 @pytest.fixture(scope="module")
@@ -83,11 +83,7 @@ def filling_run(tmp_path_factory):
     d = tomllib.loads((ROOT / "tests" / "channel_tiny.toml").read_text())
     d["time"]["end_s"] = 0.5
     d["output"]["snapshot_interval_s"] = 0.25
-    base = tmp_path_factory.mktemp("filling")
-    (base / "scene.toml").write_text(tomli_w.dumps(d))
-    r = mpirun(2, ["-m", "mpisph", "run", base / "scene.toml", "--out", base / "run"], timeout=120)
-    assert r.returncode == 0, r.stdout + r.stderr
-    return base / "run"
+    return mpirun_scene(d, tmp_path_factory.mktemp("filling"), 2, timeout=120)
 
 
 def read_xdmf(path, t):
