@@ -104,7 +104,8 @@ def experiment(folder):
     dx, H, us, ks = res["dx"], res["depth"], res["u_star"], res["ks"]
     r0 = scene["walls"].get("r0_over_dx", 1.0) * dx
     # the row's q: the last field of scripts/table1.py's folder name (row_[alpha_]C_rough_q)
-    out = dict(run=f"{folder.parent.name}/{folder.name}", alpha=res["alpha"], c_rough=res["c_rough"], q=float(folder.name.split("_")[-1]),
+    out = dict(run=f"{folder.parent.name}/{folder.name}", alpha=res["alpha"], c_rough=res["c_rough"],
+               q=float(folder.name.split("_")[-1]),
                c_s_default=10.0 * scene["physics"]["max_speed_m_s"],
                effects="+".join(e for e in scene["effects"] if e in ("density_filter", "hydrostatic_reinit")) or "-",
                c_s=scene["physics"]["sound_speed_factor"] * scene["physics"]["max_speed_m_s"],
@@ -152,9 +153,10 @@ def paper_row(c_rough, q, alpha=None):
     return math.nan, math.nan
 
 
-COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), ("h_over_dx", "{:g}"), ("count", "{}"),
-           ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"), ("H", "{:.3f}"), ("V", "{:.3f}"), ("n", "{:.5f}"),
-           ("n_paper", "{:.5f}"), ("n_error", "{:+.1%}"), ("a_station", "{:.2f}"), ("a_paper", "{:.2f}"), ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"),
+COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), ("h_over_dx", "{:g}"),
+           ("count", "{}"), ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"), ("H", "{:.3f}"), ("V", "{:.3f}"),
+           ("n", "{:.5f}"), ("n_paper", "{:.5f}"), ("n_error", "{:+.1%}"), ("a_station", "{:.2f}"),
+           ("a_paper", "{:.2f}"), ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"),
            ("band_per_m", "{:.1f}"), ("layers", "{}")]
 
 
