@@ -24,6 +24,9 @@ class Fluid:
     def __init__(self, capacity=0):
         self.n_owned = 0
         self.n_total = 0
+        # counts the changes of which particle sits at which index (set, permute,
+        # keep, append): neighbour lists built before the last one are stale
+        self.edits = 0
         self._alloc(max(int(capacity), 16))
 
     def _alloc(self, cap):
@@ -47,6 +50,7 @@ class Fluid:
 
     def set_owned(self, fields):
         """Replace all particles by the given arrays (dict name -> array), dropping the halo."""
+        self.edits += 1
         n = len(fields["x"])
         self.n_owned = self.n_total = 0
         self.reserve(n)
@@ -57,6 +61,7 @@ class Fluid:
 
     def permute_owned(self, perm):
         """Reorder the owned particles (perm: new position -> old index)."""
+        self.edits += 1
         n = self.n_owned
         for name in STATE_FIELDS + ("id",):
             a = getattr(self, name)
@@ -64,6 +69,7 @@ class Fluid:
 
     def keep_owned(self, mask):
         """Keep the owned particles where mask is True (drops the halo)."""
+        self.edits += 1
         k = int(mask.sum())
         for name in STATE_FIELDS + ("id",):
             a = getattr(self, name)
@@ -72,6 +78,7 @@ class Fluid:
 
     def append_owned(self, fields, ids):
         """Append particles received by migration (drops the halo)."""
+        self.edits += 1
         k = len(ids)
         self.n_total = self.n_owned
         self.reserve(self.n_owned + k)

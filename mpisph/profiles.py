@@ -113,6 +113,8 @@ class ProfileRecorder:
     def _sums(self, fluid):
         n = fluid.n_owned
         x, y, vx, rho, m = (getattr(fluid, k)[:n] for k in ("x", "y", "vx", "rho", "mass"))
+        x = x.copy()
+        self.decomp.wrap(x)        # periodic: a particle past the end (not yet migrated) counts at its image
         ns = len(self.x)
         k = np.floor((x - self.x0) / self.dxb).astype(np.int64)
         inside = (k >= 0) & (k < ns)

@@ -48,9 +48,12 @@ class Simulation:
         self.diag_rows = []
         # dynamic load balance: every `rebalance_every` steps, move the bounds
         # when max/mean of the per-rank particle count passes the threshold
+        # (checked when the stepper rebuilds its lists, see maybe_rebalance)
         self.rebalance_every = 50
         self.rebalance_threshold = 1.2
         self.rebalances = 0
+        self._balanced_at = 0        # step of the last check
+        self.stepper.before_build.append(self.maybe_rebalance)
         self._writer = self._prof = self._probes = None
         self._next_snap = self._next_prof = math.inf
         self._resume = None          # writer positions from a checkpoint (restore)
@@ -125,6 +128,7 @@ class Simulation:
         self._n_checkpoints += 1
         crash = os.environ.get("MPISPH_TEST_CRASH_IN_CHECKPOINT", "") == str(self._n_checkpoints)
         self.last_checkpoint = checkpoint.write(self, self.folder, crash_for_test=crash)
+        self.stepper.force_rebuild()          # as a restart from this file will
         if self.decomp.rank == 0 and self.log:
             self.log.write(f"[mpisph] checkpoint {self.last_checkpoint.name} at t = {self.stepper.t:.6g} s\n")
             self.log.flush()
@@ -134,11 +138,16 @@ class Simulation:
 
         The load is the owned particle count, which is the same in every run
         of a scene, so the bounds (and the halo choice) are reproducible.
+        Called by the stepper before it builds its halo and lists (a step
+        that rebuilds whatever the rank count), at most once in
+        ``rebalance_every`` steps: the lists are then rebuilt at the same
+        steps on 1 and N ranks, so the sums keep their order.
         """
         from decomposition import slabs
         d, st = self.decomp, self.stepper
-        if d.size == 1 or self.rebalance_every <= 0 or st.step_count % self.rebalance_every:
+        if d.size == 1 or self.rebalance_every <= 0 or st.step_count - self._balanced_at < self.rebalance_every:
             return False
+        self._balanced_at = st.step_count
         weights = d.column_counts(self.fluid.x[:self.fluid.n_owned])
         new_edges = slabs.balanced_edges(weights, d.size, d.min_cols)
         if not slabs.should_rebalance(weights, d.edges, new_edges, self.rebalance_threshold):
@@ -210,6 +219,7 @@ class Simulation:
         last_print = wall0
         steps0, psteps_local = st.step_count, 0.0
         self._t_run0 = st.t            # this call's start: the ETA counts its own progress only (a restart)
+        self._builds_run0 = st.rebuilds
         checkpoints = write and self.folder is not None
         next_ck = (st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf
         last_ck_wall = wall0
@@ -219,7 +229,6 @@ class Simulation:
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
             self.guard.check()
-            self.maybe_rebalance()
             psteps_local += self.fluid.n_owned
             if writer is not None and st.t >= self._next_snap * (1 - 1e-12):
                 writer.write(st.t, st.step_count, self._with_pressure())
@@ -294,4 +303,8 @@ class Simulation:
         self.log.write(f"[mpisph] {word} {st.t:.4g}/{t_end:.4g} s  step {st.step_count}  dt {st.dt:.3e} s  "
                        f"{sps:.1f} steps/s  {pps / 1e6:.3f} M particle-steps/s  "
                        f"{'wall %.1f s' % wall if final else 'ETA %.0f s' % eta}\n")
+        builds = st.rebuilds - self._builds_run0
+        if final and steps:
+            how = "kept while they hold, mpisph.step" if st.reuse else "rebuilt before every step: MPISPH_LIST_REUSE=0"
+            self.log.write(f"[mpisph] halo and neighbour lists built {builds} times in {steps} steps ({how})\n")
         self.log.flush()

@@ -1,8 +1,9 @@
 """The time step: third-order TVD Runge-Kutta over the scene's effects.
 
-Ties the layers together.  Once per step (``prepare``): migration, the
-reordering by cell, the halo, and the neighbour lists of the step (mpisph.
-lists).  At every stage (``evaluate``): zero the rates, then the effects
+Ties the layers together.  Before a step (``prepare``): migration, the
+reordering by cell, the halo and the neighbour lists (mpisph.lists) -- or,
+while the lists of an earlier step still hold, only the halo's new values
+(see *Keeping the lists* below).  At every stage (``evaluate``): zero the rates, then the effects
 that read neighbours (``particle_pass`` on each particle, ``pair_rates`` on
 the pairs), then every other effect's ``rates``, each group in the scene's
 order; after the first stage, the global dt from the Courant and force
@@ -15,7 +16,25 @@ particle in their list) are computed while it travels, and those of the
 boundary particles after it has arrived.  A particle's sums are the same
 whichever group it falls in, so the results do not depend on the
 decomposition.
+
+Keeping the lists: the halo and the lists are chosen with the interaction
+radius plus a skin (the halo width minus the radius).  They hold as long as
+no particle moves more than half the skin from where it was at the build,
+so ``prepare`` rebuilds them only when the largest such distance, plus the
+most a particle can move in the coming step (its speed times the Courant
+dt, plus the force condition's share), would pass half the skin; when
+particles were added, removed or reordered (inflow, outflow, a rebalance);
+when an ``owned_pass`` is due (the filter reads the cell order); after a
+checkpoint; and at least every ``rebuild_every`` steps.  The rebalancer
+runs only before a build (``before_build``).
+Between builds nothing migrates and the local order stays fixed.  Every
+condition is global and the same whatever the rank count, so the lists are
+built at the same steps on 1 and N ranks and the sums keep their order.
+``MPISPH_LIST_REUSE=0`` rebuilds before every step (for measuring it); the
+results then differ in the last bits, as the rows' order follows the cells
+of the build.
 """
+import os
 import math
 import time
 
@@ -24,8 +43,11 @@ import numpy as np
 from . import guard
 from .kernels import grid as kgrid
 from .kernels import integrate
+from .kernels import neighbours
 from .lists import NeighbourLists
 from .particles import STATE_FIELDS
+
+LIST_REUSE = os.environ.get("MPISPH_LIST_REUSE", "1") not in ("", "0")
 
 # Shu-Osher TVD RK3: u <- a u0 + b (u + dt L(u))
 RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
@@ -75,12 +97,21 @@ class Stepper:
         self.needs_walls = any(e.reads_walls for e in effects)
         self.pair_effects = [e for e in effects if e.provides("pair_rates")]
         self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
-        # list radii: interaction radius plus the halo's skin (dt keeps every
-        # particle within a quarter of the skin during a step, see choose_dt)
+        # list radii: interaction radius plus the halo's skin (kept while no
+        # particle has moved half the skin since the build, see _rebuild_due)
         skin = decomp.width - self.radius
         fluid_r = max([e.radius() for e in self.pair_effects] + [0.0])
         wall_r = max([e.radius() for e in effects if e.reads_walls] + [0.0])
         self.lists = NeighbourLists(fluid_r + skin if fluid_r else 0.0, wall_r + skin if wall_r else 0.0)
+        self.skin = skin
+        self.reuse = LIST_REUSE
+        self.rebuild_every = 100      # at least this often (the same on every rank count)
+        self.rebuilds = 0             # builds of the halo and lists so far
+        self._stale = True            # the next prepare must rebuild
+        self._edits = -1              # fluid.edits at the last build
+        self._built = (np.zeros(0), np.zeros(0))     # owned positions at the last build
+        self.owned_due = [e.owned_pass_due for e in effects if e.provides("owned_pass")]
+        self.before_build = []        # callables run before a build's migration (the rebalancer)
         self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
         self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
         self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
@@ -119,6 +150,7 @@ class Stepper:
         kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
                             g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, self.wall_start, self.wall_order)
         self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order, self.lists)
+        self._stale = True
 
     def _tick(self, name, t0):
         t1 = time.perf_counter()
@@ -134,11 +166,21 @@ class Stepper:
         f.permute_owned(order)
 
     def prepare(self):
-        """Migration, reordering, halo and neighbour lists: once per step, before the stages."""
+        """Before each step: the hooks that add or remove particles, then
+        migration, reordering, halo and neighbour lists -- or only the halo's
+        new values while the lists of the last build hold."""
         t0 = time.perf_counter()
         for hook in self.begin_hooks:
             hook(self)
             t0 = self._tick(hook.__self__.name, t0)
+        rebuild = self._rebuild_due()
+        t0 = self._tick("list_check", t0)
+        if not rebuild:
+            self.decomp.update_halo(self.fluid)
+            self._tick("halo", t0)
+            return
+        for hook in self.before_build:
+            hook()
         self.decomp.migrate(self.fluid, STATE_FIELDS)
         t0 = self._tick("migrate", t0)
         self.reorder()
@@ -149,7 +191,46 @@ class Stepper:
         self.decomp.build_halo(self.fluid, self.halo_fields)
         t0 = self._tick("halo", t0)
         self.build_lists()
+        self._remember_build()
         self._tick("neighbour_search", t0)
+
+    def force_rebuild(self):
+        """Rebuild before the next step (after a checkpoint, so that a restart
+        from it, which must build, builds at the same step as the run)."""
+        self._stale = True
+
+    def _rebuild_due(self):
+        """Whether the halo and lists must be built again before this step
+        (module docstring); collective unless a global rule decides."""
+        k = self.step_count
+        if (not self.reuse or self._stale or k % max(1, self.rebuild_every) == 0
+                or any(due(k) for due in self.owned_due)):
+            return True
+        f = self.fluid
+        n = f.n_owned
+        if f.edits != self._edits:
+            moved, vmax = math.inf, 0.0       # particles came, went or changed places here
+        else:
+            moved, vmax = neighbours.drift(n, f.x, f.y, *self._built, f.vx, f.vy)
+        moved, vmax = self.decomp.max_array([moved, vmax])
+        # the most a particle moves in the coming step: the Courant dt (and the
+        # skin cap of choose_dt) at this speed, plus the force condition's share
+        reach = min(self.cfl * self.h * vmax / (self.c_s + vmax), 0.25 * self.skin)
+        reach += 0.5 * self.force_coef ** 2 * self.h
+        return not moved + reach <= 0.5 * self.skin
+
+    def _remember_build(self):
+        f = self.fluid
+        n = f.n_owned
+        xb, yb = self._built
+        if len(xb) < n:
+            xb, yb = np.zeros(f.capacity), np.zeros(f.capacity)
+            self._built = (xb, yb)
+        xb[:n] = f.x[:n]
+        yb[:n] = f.y[:n]
+        self._edits = f.edits
+        self._stale = False
+        self.rebuilds += 1
 
     def build_lists(self):
         """Bin owned + halo particles and build the neighbour lists for the
@@ -226,10 +307,10 @@ class Stepper:
             dt = min(dt, self.force_coef * math.sqrt(self.h / amax))
         for hook in self.dt_hooks:
             dt = min(dt, hook(self.ctx))
-        # Skin: the halo and the neighbour lists are chosen once per step, with
+        # Skin: the halo and the neighbour lists are chosen at a build, with
         # the interaction radius plus the skin (halo width - radius); no pair
-        # may close by more than the skin during the step, so no particle may
-        # move more than half of it: vmax dt <= skin / 4, plus at most
+        # may close by more than the skin before the next build, so no particle
+        # may move more than half of it.  Within one step: vmax dt <= skin / 4, plus at most
         # force_coef^2 h / 2 (= 0.03 h) from the acceleration, under half the
         # skin for the Gaussian's 0.3 h and Wendland's 0.2 h.  Binding only
         # for particles far faster than the flow; the width does not depend

@@ -19,7 +19,9 @@ memory is its own):
 * ``options``: at one resolution, what trades accuracy for time: the kernel
   (Gaussian 3h, the paper's, against Wendland C2 2h), h/dx, the pair loops
   scalar (``MPISPH_SIMD=0``, the arithmetic before the vectorised loops:
-  sums in sequence, libm's exp) against vectorised, and on still water the
+  sums in sequence, libm's exp) against vectorised, the halo and neighbour
+  lists rebuilt before every step (``MPISPH_LIST_REUSE=0``) against kept
+  while they hold, and on still water the
   density filter and the hydrostatic re-initialisation with their periods;
 
 * ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
@@ -240,6 +242,10 @@ def ladders(names, quick):
                          label=f"a/{r} gaussian h = 1.2 dx scalar pair loops"))
         runs.append(dict(ladder="still_water options", case="still_water", res=r, simd=False,
                          label=f"H/{r} neither, scalar pair loops"))
+        runs.append(dict(ladder="dam_break options", case="dam_break", res=r, reuse=False,
+                         label=f"a/{r} gaussian h = 1.2 dx lists every step"))
+        runs.append(dict(ladder="still_water options", case="still_water", res=r, reuse=False,
+                         label=f"H/{r} neither, lists every step"))
         for filt, reinit in ((None, None), (20, None), (5, None), (None, 200), (None, 50), (20, 200)):
             lab = " + ".join([f"filter/{filt}" for _ in [0] if filt] + [f"reinit/{reinit}" for _ in [0] if reinit]) \
                 or "neither"
@@ -354,6 +360,8 @@ def main():
             cmd = [launch.mpiexec(), "-n", str(args.ranks_reach), sys.executable, "-m", "mpi4py"] + cmd[1:]
         run_env = env if spec.get("simd", True) else dict(
             env, MPISPH_SIMD="0", NUMBA_CACHE_DIR=str(ROOT / "runs" / "numba-cache-scalar"))
+        if not spec.get("reuse", True):
+            run_env = dict(run_env, MPISPH_LIST_REUSE="0")
         p = subprocess.run(cmd, capture_output=True, text=True, env=run_env)
         line = [l for l in p.stdout.splitlines() if l.startswith("RESULT ")]
         if p.returncode or not line:

@@ -22,8 +22,10 @@ scene, and prints the speed-up of the working tree over it.
 
 ``--levers`` also times this tree with one lever off at a time: the pair
 loops scalar (``MPISPH_SIMD=0``), unfused (pressure and viscosity as two
-loops, the Lennard-Jones and friction walls as two passes), and, on 2 ranks,
-the halo waited for before the pairs instead of overlapped with them.
+loops, the Lennard-Jones and friction walls as two passes), on 2 ranks the
+halo waited for before the pairs instead of overlapped with them, and the
+halo and neighbour lists rebuilt before every step instead of kept while
+they hold (``MPISPH_LIST_REUSE=0``).
 
 ``--setup N`` times the set-up of the N-particle channel on 1, 2 and 4
 ranks (4 oversubscribe 2 cores) and each rank's peak memory after it, then
@@ -130,6 +132,7 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
     sim.decomp.messages_sent = 0
     halo_local = 0
     pairs_local = pair_count(sim)
+    builds0 = getattr(sim.stepper, "rebuilds", 0)
     comm.Barrier()
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -145,6 +148,7 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
     timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
     return dict(case=case, fused=loops == 1, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel,
                 h_over_dx=h_over_dx, steps=steps, wall=wall, psteps=n * steps / wall,
+                builds=getattr(sim.stepper, "rebuilds", steps + builds0) - builds0,
                 pairs_per_s=pairs * 3 * loops * steps / wall, pairs_per_particle=pairs / n,
                 timers_ms={k: 1e3 * v for k, v in timers.items()},
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps,
@@ -232,7 +236,7 @@ def worker(args):
     return 0
 
 
-VARIANTS = ("scalar", "unfused", "no-overlap")     # the levers --levers turns off, one at a time
+VARIANTS = ("scalar", "unfused", "no-overlap", "no-reuse")     # the levers --levers turns off, one at a time
 
 
 def measure(tree, config, case, n, steps, kernel, h_over_dx, variant=None):
@@ -245,6 +249,8 @@ def measure(tree, config, case, n, steps, kernel, h_over_dx, variant=None):
     env.setdefault("HYDRA_LAUNCHER", "fork")
     if variant == "scalar":           # its own numba cache: the flags differ, the functions do not
         env.update(MPISPH_SIMD="0", NUMBA_CACHE_DIR=str(Path(tempfile.gettempdir()) / "mpisph-bench-scalar-cache"))
+    if variant == "no-reuse":
+        env.update(MPISPH_LIST_REUSE="0")
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--tree", str(tree), "--sizes", str(n),
            "--steps", str(steps), "--kernels", kernel, "--cases", case, "--h-over-dx", str(h_over_dx),
            "--json", str(out)] + (["--variant", variant] if variant else [])
@@ -267,7 +273,8 @@ def show(r, tag=""):
           f"{r['kernel']:<11s} h {r['h_over_dx']:g} dx {'fused' if r.get('fused') else 'split':5s} "
           f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
           f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
-          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step")
+          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step, lists built {r.get('builds', r['steps'])} times "
+          f"in {r['steps']} steps")
     print(f"           ms per step: {parts}")
     if r["ranks"] > 2 and r.get("per_rank"):
         print("           per rank (owned, halo particles, messages and kB sent per step): "

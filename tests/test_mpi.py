@@ -46,6 +46,16 @@ def test_dam_break_n_ranks_equal_one_rank_bitwise(dam, n):
 
 
 @pytest.mark.parametrize("n", RANKS)
+def test_lists_kept_and_rebuilt_at_the_same_steps(dam, n):
+    """The halo and neighbour lists are kept across steps while they hold
+    (mpisph.step), and built at the same steps whatever the rank count:
+    the premise of the bitwise equality above."""
+    one, many = dam[1]["built"], dam[n]["built"]
+    assert np.array_equal(one, many)
+    assert one[0] and 1 < one.sum() < len(one) / 2, one.sum()
+
+
+@pytest.mark.parametrize("n", RANKS)
 def test_migration_and_rebalancing_happened(dam, n):
     many = dam[n]
     counts = many["n_owned"]

@@ -55,6 +55,11 @@ class Effect:
         """Change owned particles' values after migration and reordering by
         cell, before the halo is built (filters, re-initialisation)."""
 
+    def owned_pass_due(self, step_count):
+        """Whether ``owned_pass`` acts before step ``step_count``: the stepper
+        then migrates and reorders by cell first (mpisph.step)."""
+        return True
+
     def constrain(self, ctx):
         """Impose values on owned particles after each Runge-Kutta stage."""
 

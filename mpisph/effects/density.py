@@ -35,6 +35,9 @@ class DensityFilter(Effect):
         self.every = scene.density_filter.period_steps
         self.changed = 0
 
+    def owned_pass_due(self, step_count):
+        return step_count % self.every == 0
+
     def owned_pass(self, stepper):
         if stepper.step_count % self.every:
             return
@@ -91,6 +94,9 @@ class HydrostaticReinit(Effect):
         g, start = _owned_cells(stepper)
         vol = f.mass[:f.n_owned] / f.rho[:f.n_owned]
         return g, start, columns.column_surfaces(f.y, vol, start, g.nx, g.ny, self.gap)
+
+    def owned_pass_due(self, step_count):
+        return step_count % self.every == 0
 
     def owned_pass(self, stepper):
         if stepper.step_count % self.every:

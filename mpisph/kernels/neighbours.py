@@ -1,4 +1,4 @@
-"""Neighbour lists, built once per step from the cell lists (Verlet lists).
+"""Neighbour lists, built from the cell lists and kept while they hold (Verlet lists).
 
 The one neighbour scan of the code: :func:`block` gives the 5 x 5 cells
 around a particle in the lists' grid (cells of half the halo width, see
@@ -19,10 +19,11 @@ within a cell by global id (kernels.grid): the sequence of particles in a
 list, hence the order of every pair sum, is the same whatever the
 decomposition.
 
-A list stays valid for the three stages of a step when ``radius`` is the
-interaction radius plus a skin and no pair closes by more than the skin
-during the step (the stepper limits dt so that no particle moves more than
-a quarter of it); the pair loops test the true distance at every stage.
+A list stays valid while ``radius`` is the interaction radius plus a skin
+and no particle has moved more than half the skin since the list was built
+(no pair has then closed by more than the skin): the stepper keeps the
+lists for as many steps as that allows (:func:`drift`, mpisph.step); the
+pair loops test the true distance at every stage.
 """
 from ..jit import jit, pjit, prange
 from .grid import cell_index
@@ -114,3 +115,18 @@ def wall_pairs(near, n_near, x, y, wx, wy, x0, y0, inv_cs, col0, nx, ny, wcell_s
                 if dx * dx + dy * dy < r2max:
                     wnbr[m] = j
                     m += 1
+
+
+@jit
+def drift(n_owned, x, y, x_built, y_built, vx, vy):
+    """(largest distance of an owned particle from where it was when the
+    lists were built, largest speed): what decides whether the lists of the
+    last build still hold for the next step (mpisph.step)."""
+    d2 = 0.0
+    v2 = 0.0
+    for i in range(n_owned):
+        dx = x[i] - x_built[i]
+        dy = y[i] - y_built[i]
+        d2 = max(d2, dx * dx + dy * dy)
+        v2 = max(v2, vx[i] * vx[i] + vy[i] * vy[i])
+    return d2 ** 0.5, v2 ** 0.5

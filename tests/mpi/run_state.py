@@ -47,7 +47,7 @@ def main():
     sim.rebalance_every = int(opts.get("rebalance_every", 0))
     sim.rebalance_threshold = opts.get("rebalance_threshold", 1.2)
     fail_at = int(opts.get("fail_at_step", -1))
-    dts, edges, n_owned = [], [], []
+    dts, edges, n_owned, built = [], [], [], []
     x_init = np.zeros(sim.n_global)
     st0 = sim.gather_state()
     if comm.rank == 0:
@@ -56,14 +56,17 @@ def main():
     for k in range(steps):
         if k == fail_at and comm.rank == 1:
             raise RuntimeError("deliberate failure on rank 1")
+        builds0 = sim.stepper.rebuilds
         sim.stepper.prepare()
-        # every halo particle lies within the halo width of this slab's faces
+        built.append(sim.stepper.rebuilds > builds0)
+        # every halo particle lies within the halo width of this slab's faces,
+        # plus the half skin it may drift while the lists are kept (mpisph.step)
         f, d = sim.fluid, sim.decomp
         hx = f.x[f.n_owned:f.n_total]
-        lo, hi = d.x_lo - d.width, d.x_hi + d.width
+        slack = 0.5 * sim.stepper.skin
+        lo, hi = d.x_lo - d.width - slack, d.x_hi + d.width + slack
         halo_ok &= bool(np.all((hx >= lo) & (hx < hi)))
-        sim.stepper.step(prepared=True)
-        sim.maybe_rebalance()
+        sim.stepper.step(prepared=True)      # (rebalancing, if due, before a rebuild of the lists)
         dts.append(sim.stepper.dt)
         edges.append(tuple(sim.decomp.edges))
         n_owned.append(sim.decomp.loads(sim.fluid.n_owned))
@@ -73,7 +76,7 @@ def main():
     if comm.rank == 0:
         np.savez(out, dts=np.array(dts), t=sim.stepper.t, edges=np.array(edges), n_owned=np.array(n_owned),
                  mass_total=diag["mass"], ke=diag["ke"], halo_ok=halo_ok, x_init=x_init,
-                 rebalances=sim.rebalances, yielding=sim.decomp.yielding, **state)
+                 rebalances=sim.rebalances, built=np.array(built), yielding=sim.decomp.yielding, **state)
 
 
 abort_on_error(main)
