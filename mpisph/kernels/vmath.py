@@ -4,8 +4,8 @@
 vectoriser (numba 0.68's llvmlite has no SVML: ``numba -s`` reports "SVML
 Operational: False" on this project's machines).  :func:`exp_neg` is exp
 written as arithmetic: Cody-Waite reduction by ln 2 and a degree-13 Taylor
-polynomial on |r| <= ln(2)/2, the power of two put together in the exponent
-bits.  Its relative error against ``numpy.exp`` is at most 2.3e-16 (one
+polynomial on |r| <= ln(2)/2 (two Horner chains side by side), the power of
+two put together in the exponent bits.  Its relative error against ``numpy.exp`` is at most 2.3e-16 (one
 unit in the last place) on [-700, 0] (tests/test_kernels.py).
 
 It is compiled with ``fastmath={"contract"}`` only: reassociation would
@@ -57,20 +57,27 @@ def exp_neg(x):
     k = np.floor(x * LOG2E + 0.5)
     r = x - k * LN2_HI
     r = r - k * LN2_LO
-    p = C13
-    p = p * r + C12
-    p = p * r + C11
-    p = p * r + C10
-    p = p * r + C9
-    p = p * r + C8
-    p = p * r + C7
-    p = p * r + C6
-    p = p * r + C5
-    p = p * r + C4
-    p = p * r + C3
-    p = p * r + C2
-    p = p * r + C1
-    p = p * r + C0
+    # the polynomial as two Horner chains, C0..C6 and r^7 (C7..C13), that
+    # run side by side: half the dependency chain of one Horner sum (the pair
+    # loops wait on it), and the same accuracy, as r^7 (C7 + ...) < 1.3e-7
+    # adds its own rounding far below the last place of the sum
+    r2 = r * r
+    r7 = r2 * r2 * r2 * r
+    hi = C13
+    hi = hi * r + C12
+    hi = hi * r + C11
+    hi = hi * r + C10
+    hi = hi * r + C9
+    hi = hi * r + C8
+    hi = hi * r + C7
+    lo = C6
+    lo = lo * r + C5
+    lo = lo * r + C4
+    lo = lo * r + C3
+    lo = lo * r + C2
+    lo = lo * r + C1
+    lo = lo * r + C0
+    p = lo + r7 * hi
     # 2^k: k + SHIFT is exact and holds k in its low bits; clamp so that the
     # exponent field stays valid (2^-1022 times p underflows to about 0)
     kb = f64_as_i64(max(k, -1022.0) + SHIFT) - f64_as_i64(SHIFT)
