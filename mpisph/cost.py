@@ -16,11 +16,11 @@ from . import geometry
 
 # (kernel, h/dx) -> particle-steps/s on 1 core (1 rank x 1 thread), and the
 # 2 ranks x 1 thread speed-up (the lowest of the Gaussian's two), from one run of
-#   scripts/bench.py --cases channel --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --baseline --levers
-RATES_1CORE = {("gaussian", 1.2): 0.809e6, ("gaussian", 1.5): 0.562e6,
-               ("wendland_c2", 1.2): 1.481e6, ("wendland_c2", 1.5): 1.132e6}
-SPEEDUP_2RANKS = 1.96
-RATES_MEASURED = "2026-12-16, AMD EPYC (docs/performance.md)"
+#   scripts/bench.py --cases channel --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --configs 1x1 2x1
+RATES_1CORE = {("gaussian", 1.2): 1.052e6, ("gaussian", 1.5): 0.771e6,
+               ("wendland_c2", 1.2): 2.107e6, ("wendland_c2", 1.5): 1.524e6}
+SPEEDUP_2RANKS = 1.71
+RATES_MEASURED = "2026-12-17, AMD EPYC (docs/performance.md)"
 
 
 def rate_1core(kernel, h_over_dx):

@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/bench.py [--cases channel dam_break] [--sizes 10000 100000]
         [--kernels gaussian wendland_c2] [--h-over-dx 1.2 1.5] [--steps N]
-        [--baseline [REV]] [--configs 1x1 1x2 2x1] [--levers]
+        [--baseline [REV] [--repeat K]] [--configs 1x1 1x2 2x1] [--levers]
     .venv/bin/python scripts/bench.py --memory 1000000
     .venv/bin/python scripts/bench.py --setup 1000000 [--baseline [REV]]
 
@@ -18,7 +18,9 @@ migration, and the bytes sent per step.
 ``--baseline REV`` (default: :data:`BASELINE`, main before the vectorised
 pair loops) exports REV into a temporary folder and times that tree too,
 configuration by configuration in the same run, with the same venv and
-scene, and prints the speed-up of the working tree over it.
+scene, and prints the speed-up of the working tree over it; ``--repeat K``
+times the two trees K times, alternating, and prints the median ratio (a
+slow stretch of a shared machine then falls on both).
 
 ``--levers`` also times this tree with one lever off at a time: the pair
 loops scalar (``MPISPH_SIMD=0``), unfused (pressure and viscosity as two
@@ -148,7 +150,7 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
     timers = {k: comm.allreduce(v) / comm.size / steps for k, v in sim.timers.items()}
     return dict(case=case, fused=loops == 1, n=n, ranks=comm.size, threads=numba.get_num_threads(), kernel=kernel,
                 h_over_dx=h_over_dx, steps=steps, wall=wall, psteps=n * steps / wall,
-                builds=getattr(sim.stepper, "rebuilds", steps + builds0) - builds0,
+                builds=sim.stepper.rebuilds - builds0 if hasattr(sim.stepper, "rebuilds") else None,
                 pairs_per_s=pairs * 3 * loops * steps / wall, pairs_per_particle=pairs / n,
                 timers_ms={k: 1e3 * v for k, v in timers.items()},
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps,
@@ -273,8 +275,8 @@ def show(r, tag=""):
           f"{r['kernel']:<11s} h {r['h_over_dx']:g} dx {'fused' if r.get('fused') else 'split':5s} "
           f"{r['psteps'] / 1e6:6.3f} M particle-steps/s  {r['pairs_per_s'] / 1e6:6.1f} M pairs/s "
           f"({r['pairs_per_particle']:.0f} neighbours)  step {step_ms:.1f} ms, comm {100 * comm_ms / step_ms:.1f} %  "
-          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step, lists built {r.get('builds', r['steps'])} times "
-          f"in {r['steps']} steps")
+          f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step"
+          + (f", halo and lists built {r['builds']} times in {r['steps']} steps" if r.get("builds") is not None else ""))
     print(f"           ms per step: {parts}")
     if r["ranks"] > 2 and r.get("per_rank"):
         print("           per rank (owned, halo particles, messages and kB sent per step): "
@@ -313,6 +315,8 @@ def main():
     ap.add_argument("--configs", nargs="+", default=["1x1", "1x2", "2x1"], help="RANKSxTHREADS")
     ap.add_argument("--baseline", nargs="?", const=BASELINE, help=f"also time git revision REV (default {BASELINE})")
     ap.add_argument("--levers", action="store_true", help="also time this tree with each lever off in turn")
+    ap.add_argument("--repeat", type=int, default=1, help="with --baseline: time both trees this many times, "
+                    "alternating, and print the median ratio (the machines are noisy)")
     ap.add_argument("--memory", type=int, metavar="N", help="only measure peak memory per particle at N particles")
     ap.add_argument("--setup", type=int, metavar="N", help="only time the set-up and checkpoint read at N particles")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -354,25 +358,32 @@ def main():
                     for hdx in args.h_over_dx:
                         steps = args.steps or max(3, int(2e6 / n))
                         for config in configs:
-                            compare(base_tree, config, case, n, steps, kernel, hdx, args.levers)
+                            compare(base_tree, config, case, n, steps, kernel, hdx, args.levers, args.repeat)
     finally:
         if base_tree:
             shutil.rmtree(base_tree, ignore_errors=True)
     return 0
 
 
-def compare(base_tree, config, case, n, steps, kernel, hdx, levers):
+def compare(base_tree, config, case, n, steps, kernel, hdx, levers, repeat=1):
     """One configuration: the baseline tree (if any), then this one, their
-    ratio, and with ``levers`` this tree with each lever off."""
-    old = measure(base_tree, config, case, n, steps, kernel, hdx) if base_tree else None
-    if old:
-        show(old, "baseline")
-    new = measure(ROOT, config, case, n, steps, kernel, hdx)
-    show(new, "this")
-    if old:
-        print(f"           this tree vs baseline, {config}: {new['psteps'] / old['psteps']:.2f}x particle-steps/s; "
-              f"{new['pairs_per_s'] / 1e6 / (new['ranks'] * new['threads']):.1f} M pairs/s per core "
-              f"(baseline {old['pairs_per_s'] / 1e6 / (old['ranks'] * old['threads']):.1f})")
+    ratio (``repeat`` times, alternating, and the median ratio), and with
+    ``levers`` this tree with each lever off."""
+    ratios = []
+    for _ in range(repeat):
+        old = measure(base_tree, config, case, n, steps, kernel, hdx) if base_tree else None
+        if old:
+            show(old, "baseline")
+        new = measure(ROOT, config, case, n, steps, kernel, hdx)
+        show(new, "this")
+        if old:
+            ratios.append(new["psteps"] / old["psteps"])
+            print(f"           this tree vs baseline, {config}: {ratios[-1]:.2f}x particle-steps/s; "
+                  f"{new['pairs_per_s'] / 1e6 / (new['ranks'] * new['threads']):.1f} M pairs/s per core "
+                  f"(baseline {old['pairs_per_s'] / 1e6 / (old['ranks'] * old['threads']):.1f})")
+    if len(ratios) > 1:
+        print(f"           median of {len(ratios)} alternating pairs, {config}: {sorted(ratios)[len(ratios) // 2]:.2f}x "
+              f"(each: {', '.join(f'{r:.2f}' for r in ratios)})")
     for variant in (VARIANTS if levers else ()):
         if variant == "no-overlap" and config.startswith("1x"):
             continue
