@@ -1,0 +1,92 @@
+"""A periodic reach started from another run's particles instead of a lattice.
+
+    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/reach_from_run.py CHECKPOINT --x0 100 [--length 8]
+        [--row 0.004:2] [--sound-speed-factor 10] [--relaxations 4] [--out runs/reach_from_run]
+
+The reach is scripts/table1.py's for the Table 1 row (the model of
+docs/table1.md: its walls, friction, alpha, h/dx and run length), but its
+water is the particles of CHECKPOINT (a run over the same bed at y = 0, e.g.
+the developing channel's) with x0 <= x < x0 + length, moved to start at
+x = 0, with their velocities and densities.  A periodic reach holds its
+volume, so the depth is the one the cut carries.  Prints the reach's depth,
+velocity and Manning n (E8) from its profiles.h5, as table1.py does: an
+experiment on whether the resistance a reach measures depends on how its
+particles are arranged (docs/developing_channel.md).
+"""
+import argparse
+import json
+import math
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import table1  # noqa: E402
+
+
+def cut(path, x0, length):
+    """The checkpoint's particles with x0 <= x < x0 + length, shifted by -x0."""
+    with h5py.File(path, "r") as h:
+        p = h["particles"]
+        x = p["x"][:]
+        sel = (x >= x0) & (x < x0 + length)
+        out = {k: p[k][:][sel] for k in ("x", "y", "vx", "vy", "rho", "mass")}
+    out["x"] = out["x"] - x0
+    out["id"] = np.arange(len(out["x"]), dtype=np.int64)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("--x0", type=float, required=True, help="start of the cut in the run's x (m)")
+    ap.add_argument("--length", type=float, default=8.0)
+    ap.add_argument("--row", default="0.004:2", help="Table 1 row C_rough:q whose reach this is")
+    ap.add_argument("--dx", type=float, default=0.1)
+    ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V (table1.py)")
+    ap.add_argument("--relaxations", type=float, default=4.0)
+    ap.add_argument("--out", default="runs/reach_from_run")
+    a = ap.parse_args(argv)
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph import design, output
+    from mpisph.analysis import analyse
+    from mpisph.scene import from_dict
+    from mpisph.simulation import Simulation
+    comm = world()
+    row = table1.pick(table1.read_table(1), [a.row], 1)[0]
+    text = table1.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
+                              sound_speed_factor=a.sound_speed_factor)
+    folder = Path(a.out)
+    if comm.rank == 0:
+        output.prepare_folder(folder, True)
+        (folder / "scene.toml").write_text(text)
+    comm.Barrier()
+    scene = from_dict(tomllib.loads(text), str(folder / "scene.toml"))
+    sim = Simulation(scene, lambda *args: SlabDecomposition(comm, *args), folder, log=sys.stdout)
+    water = cut(a.checkpoint, a.x0, a.length)
+    mine = sim.decomp.owns(water["x"])
+    sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
+    sim.n_global = len(water["x"])
+    sim.stepper.force_rebuild()
+    t0 = time.perf_counter()
+    sim.run(t_end=scene.time.end_s)
+    wall = time.perf_counter() - t0
+    if comm.rank == 0:
+        res = analyse(folder / "profiles.h5")
+        h_sim = float(table1.cal.normal_depth(row["q_m2s"], res["manning_n"], table1.S0))
+        out = dict(checkpoint=a.checkpoint, x0=a.x0, length=a.length, particles=len(water["x"]),
+                   depth=res["depth"], velocity=res["velocity"], manning_n=res["manning_n"], H_sim=h_sim,
+                   a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan), wall_s=wall)
+        (folder / "reach_from_run.json").write_text(json.dumps(out, indent=1))
+        print(f"[reach_from_run] {len(water['x'])} particles, depth {res['depth']:.4f} m, V {res['velocity']:.4f} m/s, "
+              f"n {res['manning_n']:.5f}, a/v* {out['a_over_u_star']:.3g}, {wall:.0f} s wall", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    from decomposition.comm import abort_on_error
+    abort_on_error(main)

@@ -1,0 +1,25 @@
+"""scripts/reach_from_run.py: the cut of a run's particles that starts a periodic reach."""
+import sys
+
+import h5py
+import numpy as np
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "scripts"))
+import reach_from_run  # noqa: E402
+
+
+def test_cut_selects_the_window_and_moves_it_to_zero(tmp_path):
+    path = tmp_path / "checkpoint_000000001.h5"
+    x = np.array([99.9, 100.0, 104.5, 107.99, 108.0, 150.0])
+    with h5py.File(path, "w") as h:
+        g = h.create_group("particles")
+        for k in ("x", "y", "vx", "vy", "rho", "mass"):
+            g[k] = x if k == "x" else np.arange(len(x), dtype=float) + {"y": 0, "vx": 10, "vy": 20,
+                                                                          "rho": 1000, "mass": 30}[k]
+        g["id"] = np.arange(len(x)) + 7
+    c = reach_from_run.cut(path, 100.0, 8.0)
+    assert np.allclose(c["x"], [0.0, 4.5, 7.99])           # [x0, x0 + length), shifted by -x0
+    assert np.array_equal(c["vx"], [11.0, 12.0, 13.0]) and np.array_equal(c["rho"], [1001.0, 1002.0, 1003.0])
+    assert np.array_equal(c["id"], [0, 1, 2])               # fresh ids for the reach
