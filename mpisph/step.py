@@ -1,17 +1,17 @@
 """The time step: third-order TVD Runge-Kutta over the scene's effects.
 
 Ties the layers together.  Before a step (``prepare``): migration, the
-reordering by cell, the halo and the neighbour lists (mpisph.lists) -- or,
-while the lists of an earlier step still hold, only the halo's new values
-(see *Keeping the lists* below).  At every stage (``evaluate``): zero the rates, then the effects
+reordering by cell, the halo and the neighbour lists (mpisph.lists) -- or
+nothing while the lists of an earlier step still hold (see *Keeping the
+lists* below).  At every stage (``evaluate``): zero the rates, then the effects
 that read neighbours (``particle_pass`` on each particle, ``pair_rates`` on
 the pairs), then every other effect's ``rates``, each group in the scene's
 order; after the first stage, the global dt from the Courant and force
 conditions and the effects' own limits.  Nothing here branches on an
 effect's name.
 
-The halo overlaps with work: at the second and third stage the halo's
-update is posted first, the pair sums of the interior particles (no halo
+The halo overlaps with work: at every stage but the first after a build
+(which uses the values ``build_halo`` sent) the halo's update is posted first, the pair sums of the interior particles (no halo
 particle in their list) are computed while it travels, and those of the
 boundary particles after it has arrived.  A particle's sums are the same
 whichever group it falls in, so the results do not depend on the
@@ -108,6 +108,7 @@ class Stepper:
         self.rebuild_every = 100      # at least this often (the same on every rank count)
         self.rebuilds = 0             # builds of the halo and lists so far
         self._stale = True            # the next prepare must rebuild
+        self._halo_due = False        # the halo's values are older than the positions
         self._edits = -1              # fluid.edits at the last build
         self._built = (np.zeros(0), np.zeros(0))     # owned positions at the last build
         self.owned_due = [e.owned_pass_due for e in effects if e.provides("owned_pass")]
@@ -176,8 +177,7 @@ class Stepper:
         rebuild = self._rebuild_due()
         t0 = self._tick("list_check", t0)
         if not rebuild:
-            self.decomp.update_halo(self.fluid)
-            self._tick("halo", t0)
+            self._halo_due = True        # the first stage resends the halo, overlapped (evaluate)
             return
         for hook in self.before_build:
             hook()
@@ -244,8 +244,9 @@ class Stepper:
     def evaluate(self, stage=0):
         """Rates of all active effects for the current positions (one stage).
 
-        Stage 0 uses the halo ``build_halo`` sent; at a later stage the
-        halo's update is overlapped with the interior particles' pairs."""
+        Stage 0 after a build uses the halo ``build_halo`` sent; at any other
+        stage the halo's update is overlapped with the interior particles'
+        pairs."""
         f, ctx, lists = self.fluid, self.ctx, self.lists
         n = f.n_owned
         f.ax[:n] = 0.0
@@ -253,7 +254,9 @@ class Stepper:
         f.drho[:n] = 0.0
         ctx.t = self.t
         t0 = time.perf_counter()
-        if stage > 0 and self.pair_effects and self.overlap:
+        resend = stage > 0 or self._halo_due
+        self._halo_due = False
+        if resend and self.pair_effects and self.overlap:
             self.decomp.start_update_halo(f)
             t0 = self._tick("halo", t0)
             t0 = self._pairs(0, n, lists.interior, t0)
@@ -261,7 +264,7 @@ class Stepper:
             t0 = self._tick("halo", t0)
             t0 = self._pairs(n, f.n_total, lists.boundary, t0)
         elif self.pair_effects:
-            if stage > 0:
+            if resend:
                 self.decomp.update_halo(f)
                 t0 = self._tick("halo", t0)
             t0 = self._pairs(0, f.n_total, lists.all, t0)
