@@ -11,9 +11,10 @@ conditions and the effects' own limits.  Nothing here branches on an
 effect's name.
 
 The halo overlaps with work: at every stage but the first after a build
-(which uses the values ``build_halo`` sent) the halo's update is posted first, the pair sums of the interior particles (no halo
-particle in their list) are computed while it travels, and those of the
-boundary particles after it has arrived.  A particle's sums are the same
+(which uses the values ``build_halo`` sent) the halo's update is posted
+first, the pair sums of the interior particles (no halo particle in their
+list) are computed while it travels, and those of the boundary particles
+after it has arrived.  A particle's sums are the same
 whichever group it falls in, so the results do not depend on the
 decomposition.
 
@@ -168,8 +169,9 @@ class Stepper:
 
     def prepare(self):
         """Before each step: the hooks that add or remove particles, then
-        migration, reordering, halo and neighbour lists -- or only the halo's
-        new values while the lists of the last build hold."""
+        migration, reordering, halo and neighbour lists -- or, while the
+        lists of the last build hold, nothing more (the first stage resends
+        the halo's values)."""
         t0 = time.perf_counter()
         for hook in self.begin_hooks:
             hook(self)
