@@ -39,7 +39,7 @@ class DensityFilter(Effect):
         return step_count % self.every == 0
 
     def owned_pass(self, stepper):
-        if stepper.step_count % self.every:
+        if not self.owned_pass_due(stepper.step_count):
             return
         g, start = _owned_cells(stepper)
         self.changed += columns.density_filter(stepper.fluid.rho, start, g.nx * g.ny, self.k)
@@ -99,7 +99,7 @@ class HydrostaticReinit(Effect):
         return step_count % self.every == 0
 
     def owned_pass(self, stepper):
-        if stepper.step_count % self.every:
+        if not self.owned_pass_due(stepper.step_count):
             return
         g, start, (_, _, _, _, top) = self.surfaces(stepper)
         f = stepper.fluid

@@ -5,8 +5,9 @@ vectoriser (numba 0.68's llvmlite has no SVML: ``numba -s`` reports "SVML
 Operational: False" on this project's machines).  :func:`exp_neg` is exp
 written as arithmetic: Cody-Waite reduction by ln 2 and a degree-13 Taylor
 polynomial on |r| <= ln(2)/2 (two Horner chains side by side), the power of
-two put together in the exponent bits.  Its relative error against ``numpy.exp`` is at most 2.3e-16 (one
-unit in the last place) on [-700, 0] (tests/test_kernels.py).
+two put together in the exponent bits.  Its relative error against
+``numpy.exp`` is at most 2.3e-16 (one unit in the last place) on [-700, 0]
+(tests/test_kernels.py).
 
 It is compiled with ``fastmath={"contract"}`` only: reassociation would
 undo the reduction's ``k ln2_hi + k ln2_lo`` split.  A pair loop compiled
