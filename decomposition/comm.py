@@ -138,6 +138,7 @@ class SlabDecomposition:
         self._send = ((np.empty(0, np.int64), 0.0), (np.empty(0, np.int64), 0.0))
         self._send_buf = [np.empty((0, 2)), np.empty((0, 2))]
         self._recv_buf = [np.empty((0, 2)), np.empty((0, 2))]
+        self._compiled = False          # the halo fields suit slabs.pack's compiled copy (build_halo)
         self._pending = []
 
     # ------------------------------------------------------------------ bounds
@@ -327,6 +328,8 @@ class SlabDecomposition:
             fluid.id[start:start + len(rb)] = rb[:, -1].astype(np.int64)
             start += len(rb)
         fluid.n_total = start
+        # the stages' updates copy the same fields, allocated alike until the next build
+        self._compiled = slabs.compiled_ok([getattr(fluid, f) for f in self.halo_fields])
 
     def start_update_halo(self, fluid):
         """Post the resend of the halo fields on the kept lists (Runge-Kutta
@@ -346,7 +349,7 @@ class SlabDecomposition:
             if len(self._recv_buf[k]):
                 reqs.append(comm.Irecv(self._recv_buf[k], source=p, tag=t_in + 2))
             if len(idx) and p != MPI.PROC_NULL:
-                slabs.pack(arrays, idx, shift, out=self._send_buf[k])
+                slabs.pack(arrays, idx, shift, out=self._send_buf[k], compiled=self._compiled)
                 reqs.append(comm.Isend(self._send_buf[k], dest=p, tag=t_out + 2))
                 self.bytes_sent += self._send_buf[k].nbytes
                 self.messages_sent += 1
@@ -358,8 +361,8 @@ class SlabDecomposition:
         self._wait(self._pending)
         self._pending = []
         arrays = [getattr(fluid, f) for f in self.halo_fields]
-        start = slabs.unpack(self._recv_buf[0], arrays, fluid.n_owned)
-        slabs.unpack(self._recv_buf[1], arrays, start)
+        start = slabs.unpack(self._recv_buf[0], arrays, fluid.n_owned, self._compiled)
+        slabs.unpack(self._recv_buf[1], arrays, start, self._compiled)
 
     def update_halo(self, fluid):
         """Resend the halo fields on the kept lists, and wait for them."""

@@ -4,7 +4,13 @@ No MPI here: every function takes arrays and returns arrays, so the tests can
 call them directly.  Columns are the cell columns of the global grid; a slab
 is a contiguous range of columns ``[edges[r], edges[r+1])``.
 """
+import os
+
+import numba
 import numpy as np
+
+# MPISPH_NOJIT=1 (mpisph.jit) also turns the compiled copies off
+_NOJIT = os.environ.get("MPISPH_NOJIT", "0") not in ("", "0")
 
 
 class DecompositionError(ValueError):
@@ -97,13 +103,21 @@ def halo_indices(x, lo, hi, width):
     return np.flatnonzero(x < lo + width), np.flatnonzero(x >= hi - width)
 
 
-def pack(arrays, idx, shift_x=0.0, out=None):
+def pack(arrays, idx, shift_x=0.0, out=None, compiled=None):
     """Rows idx of the given 1D float arrays as one contiguous (k, nf) buffer
     (``out`` when given, else a new one).
 
     The first array must be x; ``shift_x`` is added to it (periodic wrap).
+    ``compiled``: copy in one compiled pass (True: the caller has checked
+    :func:`compiled_ok`; None: check here).
     """
     buf = np.empty((len(idx), len(arrays))) if out is None else out
+    arrays = tuple(arrays)
+    if compiled or (compiled is None and compiled_ok(arrays, buf)):
+        # one compiled pass: at every Runge-Kutta stage, a field-by-field
+        # np.take costs more than the copy itself on a small slab
+        _gather(arrays, np.asarray(idx, np.int64), float(shift_x), buf)
+        return buf
     for c, a in enumerate(arrays):
         np.take(a, idx, out=buf[:, c])
     if shift_x:
@@ -111,9 +125,43 @@ def pack(arrays, idx, shift_x=0.0, out=None):
     return buf
 
 
-def unpack(buf, arrays, start):
-    """Write the columns of buf into rows [start, start + k) of the arrays."""
+def unpack(buf, arrays, start, compiled=None):
+    """Write the columns of buf into rows [start, start + k) of the arrays
+    (``compiled`` as in :func:`pack`)."""
     k = buf.shape[0]
+    arrays = tuple(arrays)
+    if compiled or (compiled is None and compiled_ok(arrays, buf)):
+        _scatter(buf, arrays, start)
+        return start + k
     for c, a in enumerate(arrays):
         a[start:start + k] = buf[:, c]
     return start + k
+
+
+def compiled_ok(arrays, buf=None):
+    """Whether the compiled copies apply: C-contiguous 1D float64 arrays (the
+    fields of mpisph.particles are) and a C-contiguous (k, len(arrays))
+    float64 buffer; otherwise numpy copies."""
+    if _NOJIT:
+        return False
+    ok = buf is None or (buf.dtype == np.float64 and buf.ndim == 2 and buf.flags.c_contiguous
+                         and buf.shape[1] == len(arrays))
+    return ok and all(a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous for a in arrays)
+
+
+@numba.njit(cache=True)
+def _gather(arrays, idx, shift_x, buf):
+    for r in range(len(idx)):
+        k = idx[r]
+        for c in range(len(arrays)):
+            buf[r, c] = arrays[c][k]
+    if shift_x != 0.0:
+        for r in range(len(idx)):
+            buf[r, 0] += shift_x
+
+
+@numba.njit(cache=True)
+def _scatter(buf, arrays, start):
+    for r in range(buf.shape[0]):
+        for c in range(len(arrays)):
+            arrays[c][start + r] = buf[r, c]

@@ -10,13 +10,14 @@ order; after the first stage, the global dt from the Courant and force
 conditions and the effects' own limits.  Nothing here branches on an
 effect's name.
 
-The halo overlaps with work: at every stage but the first after a build
-(which uses the values ``build_halo`` sent) the halo's update is posted
-first, the pair sums of the interior particles (no halo particle in their
-list) are computed while it travels, and those of the boundary particles
-after it has arrived.  A particle's sums are the same
+The halo overlaps with work: on more than one rank, at every stage but the
+first after a build (which uses the values ``build_halo`` sent) the halo's
+update is posted first, the pair sums of the interior particles (no halo
+particle in their list) are computed while it travels, and those of the
+boundary particles after it has arrived.  A particle's sums are the same
 whichever group it falls in, so the results do not depend on the
-decomposition.
+decomposition.  One rank (whose halo is its own periodic images) sums all
+its particles in one pass.
 
 Keeping the lists: the halo and the lists are chosen with the interaction
 radius plus a skin (the halo width minus the radius).  They hold as long as
@@ -258,7 +259,9 @@ class Stepper:
         t0 = time.perf_counter()
         resend = stage > 0 or self._halo_due
         self._halo_due = False
-        if resend and self.pair_effects and self.overlap:
+        # one rank sends its halo (periodic images) to itself: nothing to
+        # overlap, so one pass over all particles saves the second calls
+        if resend and self.pair_effects and self.overlap and self.decomp.size > 1:
             self.decomp.start_update_halo(f)
             t0 = self._tick("halo", t0)
             t0 = self._pairs(0, n, lists.interior, t0)

@@ -51,6 +51,21 @@ def test_pack_unpack_round_trip_with_shift():
     assert np.array_equal(a2[2:5], a[idx] + 5.0) and np.array_equal(b2[2:5], b[idx])
 
 
+@pytest.mark.parametrize("shift", [0.0, -4.0])
+def test_compiled_pack_unpack_equal_numpy_copies(shift):
+    # the halo's compiled copies (slabs.compiled_ok) against plain numpy copies, bit for bit
+    rng = np.random.default_rng(1)
+    fields = [rng.normal(size=50) for _ in range(6)]
+    fields[0][3] = -0.0
+    idx = rng.permutation(50)[:17]
+    assert slabs.compiled_ok(fields) and not slabs.compiled_ok([fields[0][::2]])
+    fast, slow = slabs.pack(fields, idx, shift, compiled=True), slabs.pack(fields, idx, shift, compiled=False)
+    assert np.array_equal(fast, slow) and np.array_equal(np.signbit(fast), np.signbit(slow))
+    out_fast, out_slow = [np.zeros(40) for _ in fields], [np.zeros(40) for _ in fields]
+    assert slabs.unpack(fast, out_fast, 5, compiled=True) == slabs.unpack(fast, out_slow, 5, compiled=False) == 22
+    assert all(np.array_equal(u, v) for u, v in zip(out_fast, out_slow))
+
+
 def test_rebalance_hysteresis():
     assert slabs.imbalance([10, 10]) == 1.0 and slabs.imbalance([0, 0]) == 1.0
     w = np.r_[np.full(10, 3.0), np.full(10, 1.0)]
