@@ -21,12 +21,16 @@ its particles in one pass.
 
 Keeping the lists: the halo and the lists are chosen with the interaction
 radius plus a skin (the halo width minus the radius).  They hold as long as
-no particle moves more than half the skin from where it was at the build,
-so ``prepare`` rebuilds them only when the largest such distance, plus the
-most a particle can move in the coming step (its speed times the Courant
-dt, plus the force condition's share), would pass half the skin; when
-particles were added, removed or reordered (inflow, outflow, a rebalance);
-when an ``owned_pass`` is due (the filter reads the cell order); after a
+no pair has closed by more than the skin since the build.  ``prepare``
+bounds that from the particles' displacements since the build
+(``neighbours.drift``): fluid pairs have closed by at most the diagonal of
+the displacements' bounding box (a reach that moves as a whole closes none)
+and fluid particles on the fixed walls by at most the largest displacement;
+to each it adds the most particles can move in the coming step (their
+speed times the Courant dt, plus the force condition's share).  The lists
+are built again when either bound would pass the skin; when particles were
+added, removed or reordered (inflow, outflow, a rebalance); when an
+``owned_pass`` is due (the filter reads the cell order); after a
 checkpoint; and at least every ``rebuild_every`` steps.  The rebalancer
 runs only before a build (``before_build``).
 Between builds nothing migrates and the local order stays fixed.  Every
@@ -211,16 +215,23 @@ class Stepper:
             return True
         f = self.fluid
         n = f.n_owned
-        if f.edits != self._edits:
-            moved, vmax = math.inf, 0.0       # particles came, went or changed places here
+        if f.edits != self._edits:        # particles came, went or changed places here
+            far = [math.inf] * 5 + [0.0]
         else:
-            moved, vmax = neighbours.drift(n, f.x, f.y, *self._built, f.vx, f.vy)
-        moved, vmax = self.decomp.max_array([moved, vmax])
+            far = neighbours.drift(n, f.x, f.y, *self._built, f.vx, f.vy)
+        moved, dx_hi, dx_lo, dy_hi, dy_lo, vmax = self.decomp.max_array(far)
+        # how far pairs may have closed since the build: fluid pairs by the
+        # diagonal of the displacements' box (a flow that moves as a whole
+        # closes none), at most 2 moved; fluid on the fixed walls by moved
+        fluid_closed = min(2.0 * moved, math.hypot(dx_hi + dx_lo, dy_hi + dy_lo))
         # the most a particle moves in the coming step: the Courant dt (and the
         # skin cap of choose_dt) at this speed, plus the force condition's share
         reach = min(self.cfl * self.h * vmax / (self.c_s + vmax), 0.25 * self.skin)
         reach += 0.5 * self.force_coef ** 2 * self.h
-        return not moved + reach <= 0.5 * self.skin
+        holds = fluid_closed + 2.0 * reach <= self.skin
+        if self.needs_walls:
+            holds = holds and moved + reach <= self.skin
+        return not holds
 
     def _remember_build(self):
         f = self.fluid

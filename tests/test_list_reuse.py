@@ -3,10 +3,13 @@
 A kept list must hold every pair that comes within the interaction radius
 at any Runge-Kutta stage until the next build, or a pair force is silently
 lost.  Checked at every stage of a dam break (the surge's fastest particles
-move ~10x faster than the mean) and of a channel with inflow, outflow and
-the friction bed (the wall lists; particles come and go), against lists
-built fresh for the stage's positions with no skin.
+move ~10x faster than the mean), of a channel with inflow, outflow and
+the friction bed (the wall lists; particles come and go) and of two
+blocks colliding with no walls (the fluid pairs' bound alone), against
+lists built fresh for the stage's positions with no skin.
 """
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -28,6 +31,20 @@ def dam_break():
 
 def channel():
     return load(CASES.parent / "tests" / "channel_tiny.toml")
+
+
+def colliding_blocks():
+    """Two blocks of water, no walls and no gravity, meeting head-on at 3 m/s
+    while drifting at 0.5 m/s: only the fluid pairs' bound (the box of the
+    displacements, mpisph.step) decides when the lists are built again."""
+    scene = dam_break()
+    scene.effects = ["pressure", "artificial_viscosity"]
+    scene.physics.gravity_m_s2 = [0.0, 0.0]
+    left, right = scene.fluid[0], dataclasses.replace(scene.fluid[0])
+    left.x_min_m, left.x_max_m, left.y_min_m, left.y_max_m, left.vx_m_s = 0.3, 0.5, 0.3, 0.5, 2.0
+    right.x_min_m, right.x_max_m, right.y_min_m, right.y_max_m, right.vx_m_s = 0.53, 0.73, 0.3, 0.5, -1.0
+    scene.fluid = [left, right]
+    return scene
 
 
 def simulation(scene, reuse):
@@ -85,8 +102,9 @@ def check_every_stage(sim, steps):
     return stages[0], st.rebuilds - builds0
 
 
-@pytest.mark.parametrize("make, t_warm, steps", [(dam_break, 0.4, 300), (channel, 0.0, 150)],
-                         ids=["dam_break_surge", "channel"])
+@pytest.mark.parametrize("make, t_warm, steps", [(dam_break, 0.4, 300), (channel, 0.0, 150),
+                                                 (colliding_blocks, 0.0, 300)],
+                         ids=["dam_break_surge", "channel", "colliding_blocks"])
 def test_kept_lists_hold_every_pair_at_every_stage(make, t_warm, steps):
     """``t_warm``: run unchecked to that time first (the dam break's surge,
     the fastest flow of the tests, from about 0.3 s)."""

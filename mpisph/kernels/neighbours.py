@@ -20,11 +20,12 @@ list, hence the order of every pair sum, is the same whatever the
 decomposition.
 
 A list stays valid while ``radius`` is the interaction radius plus a skin
-and no particle has moved more than half the skin since the list was built
-(no pair has then closed by more than the skin): the stepper keeps the
-lists for as many steps as that allows (:func:`drift`, mpisph.step); the
-pair loops test the true distance at every stage.
+and no pair has closed by more than the skin since the list was built: the
+stepper keeps the lists for as many steps as that allows (:func:`drift`,
+mpisph.step); the pair loops test the true distance at every stage.
 """
+import math
+
 from ..jit import jit, pjit, prange
 from .grid import cell_index
 
@@ -119,14 +120,26 @@ def wall_pairs(near, n_near, x, y, wx, wy, x0, y0, inv_cs, col0, nx, ny, wcell_s
 
 @jit
 def drift(n_owned, x, y, x_built, y_built, vx, vy):
-    """(largest distance of an owned particle from where it was when the
-    lists were built, largest speed): what decides whether the lists of the
-    last build still hold for the next step (mpisph.step)."""
+    """What decides whether the lists of the last build still hold for the
+    next step (mpisph.step), from the displacements d_i of the owned
+    particles since the build: (largest |d_i|, the bounding box of the d_i
+    as max dx, -min dx, max dy, -min dy, largest speed).  A pair has closed
+    by at most |d_i - d_j|, which is under the box's diagonal; a fluid
+    particle has closed on a (fixed) wall particle by at most |d_i|.  With
+    no particle: zeros, and a box of -inf (empty)."""
     d2 = 0.0
     v2 = 0.0
+    dx_hi = -math.inf
+    dx_lo = math.inf
+    dy_hi = -math.inf
+    dy_lo = math.inf
     for i in range(n_owned):
         dx = x[i] - x_built[i]
         dy = y[i] - y_built[i]
         d2 = max(d2, dx * dx + dy * dy)
+        dx_hi = max(dx_hi, dx)
+        dx_lo = min(dx_lo, dx)
+        dy_hi = max(dy_hi, dy)
+        dy_lo = min(dy_lo, dy)
         v2 = max(v2, vx[i] * vx[i] + vy[i] * vy[i])
-    return d2 ** 0.5, v2 ** 0.5
+    return d2 ** 0.5, dx_hi, -dx_lo, dy_hi, -dy_lo, v2 ** 0.5

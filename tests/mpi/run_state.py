@@ -60,10 +60,11 @@ def main():
         sim.stepper.prepare()
         built.append(sim.stepper.rebuilds > builds0)
         # every halo particle lies within the halo width of this slab's faces,
-        # plus the half skin it may drift while the lists are kept (mpisph.step)
+        # plus the skin it may drift while the lists are kept (mpisph.step: a
+        # scene with walls, as every one run here, moves no particle further)
         f, d = sim.fluid, sim.decomp
         hx = f.x[f.n_owned:f.n_total]
-        slack = 0.5 * sim.stepper.skin
+        slack = sim.stepper.skin
         lo, hi = d.x_lo - d.width - slack, d.x_hi + d.width + slack
         halo_ok &= bool(np.all((hx >= lo) & (hx < hi)))
         sim.stepper.step(prepared=True)      # (rebalancing, if due, before a rebuild of the lists)
