@@ -104,7 +104,7 @@ class Stepper:
         self.pair_effects = [e for e in effects if e.provides("pair_rates")]
         self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
         # list radii: interaction radius plus the halo's skin (kept while no
-        # particle has moved half the skin since the build, see _rebuild_due)
+        # pair can have closed by the skin since the build, see _rebuild_due)
         skin = decomp.width - self.radius
         fluid_r = max([e.radius() for e in self.pair_effects] + [0.0])
         wall_r = max([e.radius() for e in effects if e.reads_walls] + [0.0])
