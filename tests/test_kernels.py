@@ -249,3 +249,20 @@ def test_lists_grow_rows_that_are_exactly_full():
     assert lists.nbr.shape[1] > widest
     for i in range(n):
         assert np.array_equal(np.sort(lists.nbr[i, :lists.count[i]]), want[i])
+
+
+@pytest.mark.parametrize("gamma", [7.0, 7.5])
+def test_fused_equation_of_state_pass_equals_the_two_passes(gamma):
+    # the particle pass of pressure + artificial viscosity fused (effects/fused.py): the same bits
+    from mpisph.kernels import integrate
+    from mpisph.kernels.vmath import whole_exponent
+    rho = np.random.default_rng(2).uniform(980.0, 1030.0, 200)
+    rho0, c_s = 1000.0, 40.0
+    b, e = rho0 * c_s ** 2 / gamma, 0.5 * (gamma - 1.0)
+    p1, pr1, c1, p2, pr2, c2 = (np.zeros(200) for _ in range(6))
+    integrate.tait_pressure_factor(5, 190, rho, rho0, b, gamma, whole_exponent(gamma), p1, pr1)
+    integrate.sound_speed(5, 190, rho, rho0, c_s, e, whole_exponent(e), c1)
+    integrate.tait_and_sound_speed(5, 190, rho, rho0, b, gamma, whole_exponent(gamma), c_s, e, whole_exponent(e),
+                                   p2, pr2, c2)
+    assert np.array_equal(p1, p2) and np.array_equal(pr1, pr2) and np.array_equal(c1, c2)
+    assert np.all(c2[5:190] > 0) and np.all(c2[:5] == 0)

@@ -13,7 +13,7 @@ Each part keeps its own parameters, state, tallies, counters and time-step
 limit (``parts()``: what checkpoints and counters see); a scene with only
 one of them runs that effect's own loop.
 """
-from ..kernels import pairs
+from ..kernels import integrate, pairs
 from ..kernels import walls as kwalls
 from .base import Effect
 
@@ -50,8 +50,9 @@ class PressureViscosity(Fused):
         self.p, self.v = pressure, viscosity
 
     def particle_pass(self, ctx, lo, hi):
-        self.p.particle_pass(ctx, lo, hi)
-        self.v.particle_pass(ctx, lo, hi)
+        f, p, v = ctx.fluid, self.p, self.v
+        integrate.tait_and_sound_speed(lo, hi, f.rho, p.rho0, p.b, p.gamma, p.gamma_int, v.c_s, v.c_exp,
+                                       v.c_exp_int, f.p, f.pr, f.c)
 
     def pair_rates(self, ctx, particles):
         f, nb, p, v = ctx.fluid, ctx.lists, self.p, self.v

@@ -32,6 +32,18 @@ def sound_speed(lo, hi, rho, rho0, c_s, e, e_int, c):
         c[i] = c_s * power(rho[i] / rho0, e, e_int)
 
 
+@pjit
+def tait_and_sound_speed(lo, hi, rho, rho0, b, gamma, gamma_int, c_s, e, e_int, p, pr, c):
+    """:func:`tait_pressure_factor` and :func:`sound_speed` in one pass (the
+    same expressions, so the same bits): the particle pass of a scene with
+    both pressure and artificial viscosity, one call instead of two."""
+    for i in prange(lo, hi):
+        t = rho[i] / rho0
+        p[i] = b * (power(t, gamma, gamma_int) - 1.0)
+        pr[i] = p[i] / (rho[i] * rho[i])
+        c[i] = c_s * power(t, e, e_int)
+
+
 @jit
 def tait_density(p, rho0, b, gamma):
     """Inverse of E3: the density that gives pressure p."""
