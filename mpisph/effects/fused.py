@@ -58,7 +58,7 @@ class PressureViscosity(Fused):
         f, nb, p, v = ctx.fluid, ctx.lists, self.p, self.v
         pairs.pressure_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.pr,
                                  f.c, f.mass, p.h, p.kernel, p.support, v.alpha, v.beta,
-                                 f.drho, f.ax, f.ay, f.mu_max)
+                                 f.drho, f.ax, f.ay, f.mu_max, v.beta != 0.0)
 
     def dt_limit(self, ctx):
         return self.v.dt_limit(ctx)

@@ -40,6 +40,7 @@ class ArtificialViscosity(Effect):
 
     def dt_limit(self, ctx):
         # Monaghan's viscous condition: dt <= C h / (c_s + 0.6 (alpha c_s + beta mu_max))
+        # (the fused loop writes mu_max only where beta, which weighs it, is not 0)
         n = ctx.fluid.n_owned
-        mu = float(np.max(ctx.fluid.mu_max[:n])) if n else 0.0
+        mu = float(np.max(ctx.fluid.mu_max[:n])) if n and self.beta else 0.0
         return self.coef * self.h / (self.c_s + 0.6 * (self.alpha * self.c_s + self.beta * mu))
