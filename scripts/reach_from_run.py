@@ -12,6 +12,11 @@ volume, so the depth is the one the cut carries.  Prints the reach's depth,
 velocity and Manning n (E8) from its profiles.h5, as table1.py does: an
 experiment on whether the resistance a reach measures depends on how its
 particles are arranged (docs/developing_channel.md).
+
+CHECKPOINT ``lattice`` keeps table1.py's own lattice start; ``--jitter F``
+then moves each particle by a uniform random offset in [-F dx, F dx] along
+each axis (seeded by particle id, so the same on any rank count): does a
+lattice that starts disordered find the channel's state or the lattice's?
 """
 import argparse
 import json
@@ -40,17 +45,32 @@ def cut(path, x0, length):
     return out
 
 
+def jitter(sim, amplitude, seed=0):
+    """Move the owned particles by offsets uniform in [-amplitude, amplitude]
+    per axis, drawn for every global id (the same offsets on any rank count)."""
+    f, n = sim.fluid, sim.fluid.n_owned
+    offsets = np.random.default_rng(seed).uniform(-amplitude, amplitude, (sim.n_global, 2))
+    ids = f.id[:n].astype(np.int64)
+    f.x[:n] += offsets[ids, 0]
+    f.y[:n] += offsets[ids, 1]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("checkpoint")
-    ap.add_argument("--x0", type=float, required=True, help="start of the cut in the run's x (m)")
+    ap.add_argument("--x0", type=float, help="start of the cut in the run's x (m); required with a checkpoint")
     ap.add_argument("--length", type=float, default=8.0)
     ap.add_argument("--row", default="0.004:2", help="Table 1 row C_rough:q whose reach this is")
     ap.add_argument("--dx", type=float, default=0.1)
     ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V (table1.py)")
     ap.add_argument("--relaxations", type=float, default=4.0)
+    ap.add_argument("--jitter", type=float, default=0.0, help="with CHECKPOINT lattice: offsets up to this many dx")
     ap.add_argument("--out", default="runs/reach_from_run")
     a = ap.parse_args(argv)
+    if a.checkpoint != "lattice" and a.x0 is None:
+        ap.error("--x0 is required with a checkpoint")
+    if a.checkpoint != "lattice" and a.jitter:
+        ap.error("--jitter applies to the lattice start only (CHECKPOINT lattice)")
     from decomposition.comm import SlabDecomposition, world
     from mpisph import design, output
     from mpisph.analysis import analyse
@@ -67,10 +87,14 @@ def main(argv=None):
     comm.Barrier()
     scene = from_dict(tomllib.loads(text), str(folder / "scene.toml"))
     sim = Simulation(scene, lambda *args: SlabDecomposition(comm, *args), folder, log=sys.stdout)
-    water = cut(a.checkpoint, a.x0, a.length)
-    mine = sim.decomp.owns(water["x"])
-    sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
-    sim.n_global = len(water["x"])
+    if a.checkpoint == "lattice":
+        jitter(sim, a.jitter * a.dx)
+        count = sim.n_global
+    else:
+        water = cut(a.checkpoint, a.x0, a.length)
+        mine = sim.decomp.owns(water["x"])
+        sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
+        sim.n_global = count = len(water["x"])
     sim.stepper.force_rebuild()
     t0 = time.perf_counter()
     sim.run(t_end=scene.time.end_s)
@@ -78,11 +102,11 @@ def main(argv=None):
     if comm.rank == 0:
         res = analyse(folder / "profiles.h5")
         h_sim = float(table1.cal.normal_depth(row["q_m2s"], res["manning_n"], table1.S0))
-        out = dict(checkpoint=a.checkpoint, x0=a.x0, length=a.length, particles=len(water["x"]),
+        out = dict(checkpoint=a.checkpoint, x0=a.x0, length=a.length, jitter=a.jitter, particles=count,
                    depth=res["depth"], velocity=res["velocity"], manning_n=res["manning_n"], H_sim=h_sim,
                    a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan), wall_s=wall)
         (folder / "reach_from_run.json").write_text(json.dumps(out, indent=1))
-        print(f"[reach_from_run] {len(water['x'])} particles, depth {res['depth']:.4f} m, V {res['velocity']:.4f} m/s, "
+        print(f"[reach_from_run] {count} particles, depth {res['depth']:.4f} m, V {res['velocity']:.4f} m/s, "
               f"n {res['manning_n']:.5f}, a/v* {out['a_over_u_star']:.3g}, {wall:.0f} s wall", flush=True)
     return 0
 

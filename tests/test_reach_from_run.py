@@ -23,3 +23,19 @@ def test_cut_selects_the_window_and_moves_it_to_zero(tmp_path):
     assert np.allclose(c["x"], [0.0, 4.5, 7.99])           # [x0, x0 + length), shifted by -x0
     assert np.array_equal(c["vx"], [11.0, 12.0, 13.0]) and np.array_equal(c["rho"], [1001.0, 1002.0, 1003.0])
     assert np.array_equal(c["id"], [0, 1, 2])               # fresh ids for the reach
+
+
+def test_jitter_is_bounded_and_follows_the_particle_id():
+    from types import SimpleNamespace
+
+    def lattice(order):
+        ids = np.array(order, np.int64)
+        f = SimpleNamespace(n_owned=len(ids), id=ids, x=ids * 0.1, y=np.full(len(ids), 0.1))
+        return SimpleNamespace(fluid=f, n_global=6)
+    a, b = lattice([0, 1, 2, 3, 4, 5]), lattice([4, 2, 0])      # all particles, and one rank's share
+    reach_from_run.jitter(a, 0.025)
+    reach_from_run.jitter(b, 0.025)
+    dx, dy = a.fluid.x - a.fluid.id * 0.1, a.fluid.y - 0.1
+    assert np.all(np.abs(dx) <= 0.025) and np.all(np.abs(dy) <= 0.025) and np.ptp(dx) > 0.01
+    # the same offsets for the same ids, whichever rank holds them
+    assert np.array_equal(b.fluid.x, a.fluid.x[[4, 2, 0]]) and np.array_equal(b.fluid.y, a.fluid.y[[4, 2, 0]])
