@@ -186,7 +186,7 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     """pressure_viscosity over the neighbour list = E1, E2, E4 summed over
     all pairs (numpy, O(n^2)); continuity_pressure followed by
     artificial_viscosity = pressure_viscosity (rounding order aside); the
-    loop without mu_max (``want_mu=False``) = the loop with it, bitwise."""
+    loop without mu_max (``want_mu=False``) = the loop with it (the same)."""
     from mpisph.kernels import pairs
     p = block_of_particles()
     n, h, alpha, beta = p["n"], 0.12, 0.05, 0.1
@@ -212,10 +212,13 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     pairs.pressure_viscosity(some, len(some), nbr, count, *fields, h, kernel, support, alpha, beta, *part)
     for a, b in zip(part, fused):
         assert np.array_equal(a[some], b[some])
-    # without the largest |mu| (beta = 0 scenes): the same sums, bit for bit, and mu_max left alone
+    # without the largest |mu| (beta = 0 scenes): the same sums (a loop compiled apart may sum its
+    # lanes in another order, so to rounding), and mu_max left alone
     lean = [np.zeros(n) for _ in range(3)] + [np.full(n, -1.0)]
     pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, beta, *lean, False)
-    assert all(np.array_equal(a, b) for a, b in zip(lean[:3], fused[:3])) and np.all(lean[3] == -1.0)
+    for a, b in zip(lean[:3], fused[:3]):
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+    assert np.all(lean[3] == -1.0)
 
 
 def test_exp_neg_is_exp_to_one_ulp():
