@@ -219,11 +219,11 @@ class Stepper:
             far = [math.inf] * 5 + [0.0]
         else:
             far = neighbours.drift(n, f.x, f.y, *self._built, f.vx, f.vy)
-        moved, dx_hi, dx_lo, dy_hi, dy_lo, vmax = self.decomp.max_array(far)
+        moved, dx_hi, minus_dx_lo, dy_hi, minus_dy_lo, vmax = self.decomp.max_array(far)
         # how far pairs may have closed since the build: fluid pairs by the
         # diagonal of the displacements' box (a flow that moves as a whole
         # closes none), at most 2 moved; fluid on the fixed walls by moved
-        fluid_closed = min(2.0 * moved, math.hypot(dx_hi + dx_lo, dy_hi + dy_lo))
+        fluid_closed = min(2.0 * moved, math.hypot(dx_hi + minus_dx_lo, dy_hi + minus_dy_lo))
         # the most a particle moves in the coming step: the Courant dt (and the
         # skin cap of choose_dt) at this speed, plus the force condition's share
         reach = min(self.cfl * self.h * vmax / (self.c_s + vmax), 0.25 * self.skin)
