@@ -14,14 +14,26 @@ def tait_pressure(n, rho, rho0, b, gamma, p):
         p[i] = b * ((rho[i] / rho0) ** gamma - 1.0)
 
 
+@jit
+def _tait(rho, rho0, b, gamma, gamma_int):
+    """(p, p / rho^2) of one particle: E3."""
+    p = b * (power(rho / rho0, gamma, gamma_int) - 1.0)
+    return p, p / (rho * rho)
+
+
+@jit
+def _sound(rho, rho0, c_s, e, e_int):
+    """The local Tait sound speed c_s (rho / rho0)^e of one particle."""
+    return c_s * power(rho / rho0, e, e_int)
+
+
 @pjit
 def tait_pressure_factor(lo, hi, rho, rho0, b, gamma, gamma_int, p, pr):
     """E3 on particles [lo, hi), and pr = p / rho^2, the factor of the
     pressure term of E2.  ``gamma_int``: gamma as a whole number (vmath.
     whole_exponent), so that the power is a few multiplications."""
     for i in prange(lo, hi):
-        p[i] = b * (power(rho[i] / rho0, gamma, gamma_int) - 1.0)
-        pr[i] = p[i] / (rho[i] * rho[i])
+        p[i], pr[i] = _tait(rho[i], rho0, b, gamma, gamma_int)
 
 
 @pjit
@@ -29,19 +41,17 @@ def sound_speed(lo, hi, rho, rho0, c_s, e, e_int, c):
     """Local Tait sound speed c = c_s (rho/rho0)^e, e = (gamma - 1) / 2, on
     particles [lo, hi) (``e_int``: e as a whole number, or -1)."""
     for i in prange(lo, hi):
-        c[i] = c_s * power(rho[i] / rho0, e, e_int)
+        c[i] = _sound(rho[i], rho0, c_s, e, e_int)
 
 
 @pjit
 def tait_and_sound_speed(lo, hi, rho, rho0, b, gamma, gamma_int, c_s, e, e_int, p, pr, c):
     """:func:`tait_pressure_factor` and :func:`sound_speed` in one pass (the
-    same expressions, so the same bits): the particle pass of a scene with
-    both pressure and artificial viscosity, one call instead of two."""
+    same per-particle functions, so the same bits): the particle pass of a
+    scene with both pressure and artificial viscosity, one call instead of two."""
     for i in prange(lo, hi):
-        t = rho[i] / rho0
-        p[i] = b * (power(t, gamma, gamma_int) - 1.0)
-        pr[i] = p[i] / (rho[i] * rho[i])
-        c[i] = c_s * power(t, e, e_int)
+        p[i], pr[i] = _tait(rho[i], rho0, b, gamma, gamma_int)
+        c[i] = _sound(rho[i], rho0, c_s, e, e_int)
 
 
 @jit
