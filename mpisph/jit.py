@@ -9,10 +9,21 @@ cache compiled code on disk (``cache=True``) so that ranks started by
 pair loops that LLVM vectorises: it allows reassociation (so that a
 neighbour range may be summed in SIMD lanes), contraction into FMA and
 reciprocal rewrites, never ``nnan``/``ninf``, so NaN and Inf still reach the
-blow-up guard.  Set ``MPISPH_NOJIT=1`` to run every kernel as plain Python
-(debugging).
+blow-up guard (the kernel gradient ``smoothing.f_r2``, inlined into those
+loops, is compiled with the same flags).  Set ``MPISPH_NOJIT=1`` to run
+every kernel as plain Python (debugging).
+
+The cache: numba checks a cached function against its own source file
+only, so a pair loop in ``kernels/pairs.py`` would keep running the old
+code of a kernel it inlines from ``kernels/smoothing.py`` after that file
+changed.  The cache is therefore kept in a folder named by a hash of all of
+mpisph's sources (:func:`cache_dir`): any change to any of them compiles
+afresh.
 """
+import hashlib
 import os
+import shutil
+from pathlib import Path
 
 import numba
 
@@ -21,6 +32,32 @@ NOJIT = os.environ.get("MPISPH_NOJIT", "0") not in ("", "0")
 # Python error model): they then run scalar.  For measuring what SIMD gives
 # (scripts/bench.py --levers); use a separate NUMBA_CACHE_DIR with it.
 SIMD = os.environ.get("MPISPH_SIMD", "1") not in ("", "0")
+
+
+def cache_dir():
+    """``numba-<hash>`` inside ``NUMBA_CACHE_DIR``, or inside mpisph's own
+    ``__pycache__`` when that is not set; the hash is of every ``.py`` file of
+    the package and of ``MPISPH_SIMD``.  In the default place the folders of
+    other hashes (older sources) are removed."""
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha256(f"simd={SIMD}".encode())
+    for path in sorted(package.rglob("*.py")):
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(path.read_bytes())
+    name = f"numba-{digest.hexdigest()[:16]}"
+    user = os.environ.get("NUMBA_CACHE_DIR", "")
+    if user:
+        return Path(user) / name
+    base = package / "__pycache__"
+    if base.is_dir():
+        for old in base.glob("numba-*"):
+            if old.name != name:
+                shutil.rmtree(old, ignore_errors=True)
+    return base / name
+
+
+if not NOJIT:
+    numba.config.CACHE_DIR = str(cache_dir())
 
 
 def _identity(func):

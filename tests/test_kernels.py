@@ -186,7 +186,8 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     """pressure_viscosity over the neighbour list = E1, E2, E4 summed over
     all pairs (numpy, O(n^2)); continuity_pressure followed by
     artificial_viscosity = pressure_viscosity (rounding order aside); the
-    loop without mu_max (``want_mu=False``) = the loop with it (the same)."""
+    loop without the beta term (``with_beta=False``) = the loop with it at
+    beta = 0, to rounding."""
     from mpisph.kernels import pairs
     p = block_of_particles()
     n, h, alpha, beta = p["n"], 0.12, 0.05, 0.1
@@ -212,12 +213,18 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     pairs.pressure_viscosity(some, len(some), nbr, count, *fields, h, kernel, support, alpha, beta, *part)
     for a, b in zip(part, fused):
         assert np.array_equal(a[some], b[some])
-    # without the largest |mu| (beta = 0 scenes): the same sums (a loop compiled apart may sum its
-    # lanes in another order, so to rounding), and mu_max left alone
+    # without the beta term (beta = 0 scenes; the beta given is then ignored): the sums of the
+    # loop with it at beta = 0 and of the brute force at beta = 0, to rounding (one division
+    # instead of two, and a loop compiled apart may sum its lanes in another order); mu_max
+    # left alone
+    at_zero = [np.zeros(n) for _ in range(4)]
+    pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, 0.0, *at_zero)
     lean = [np.zeros(n) for _ in range(3)] + [np.full(n, -1.0)]
     pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, beta, *lean, False)
-    for a, b in zip(lean[:3], fused[:3]):
+    for a, b, c in zip(lean[:3], at_zero[:3], reference_sums(p, h, kernel, alpha, 0.0)):
         assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+        assert np.allclose(a, c, rtol=1e-12, atol=1e-12 * np.abs(c).max())
+    assert not np.allclose(lean[1], fused[1], rtol=1e-6, atol=0.0)     # beta = 0.1 above made a difference
     assert np.all(lean[3] == -1.0)
 
 

@@ -27,8 +27,8 @@ from .vmath import f64_as_i64, i64_as_f64
 
 
 @vjit(parallel=False)
-def _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, kernel, support, alpha, beta, want_mu):
-    """(E1, E2 x, E2 y, bits of max |mu|, 0 unless ``want_mu``) of particle i:
+def _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, kernel, support, alpha, beta, with_beta):
+    """(E1, E2 x, E2 y, bits of max |mu|, 0 unless ``with_beta``) of particle i:
     see pressure_viscosity."""
     support2 = support * support
     eta2 = 0.01 * h * h
@@ -52,19 +52,23 @@ def _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, kernel, support,
         m_j = mass[j]
         vr = (vxi - vx[j]) * x_ij + (vyi - vy[j]) * y_ij
         s_rho += m_j * vr * f_ij                                      # E1
-        mu = h * vr / (r2 + eta2)                                     # E5
-        pi_ij = (-alpha * 0.5 * (c_i + snd[j]) * mu + beta * mu * mu) / (0.5 * (rho_i + rho[j]))   # E4
+        if with_beta:
+            mu = h * vr / (r2 + eta2)                                 # E5
+            pi_ij = (-alpha * 0.5 * (c_i + snd[j]) * mu + beta * mu * mu) / (0.5 * (rho_i + rho[j]))   # E4
+        else:
+            # E4 with beta = 0, E5 put in: the halves cancel, one division instead of two
+            pi_ij = -alpha * h * vr * (c_i + snd[j]) / ((r2 + eta2) * (rho_i + rho[j]))
         c_ij = m_j * (pr_i + pr[j] + (pi_ij if vr < 0.0 else 0.0)) * f_ij   # E2 (f_ij = 0 outside the support)
         s_ax -= c_ij * x_ij
         s_ay -= c_ij * y_ij
-        if want_mu:
+        if with_beta:
             m_bits = max(m_bits, f64_as_i64(-mu if (vr < 0.0 and r2 < support2) else 0.0))
     return s_rho, s_ax, s_ay, m_bits
 
 
 @vjit
 def pressure_viscosity(particles, n, nbr, count, x, y, vx, vy, rho, pr, snd, mass,
-                       h, kernel, support, alpha, beta, drho, ax, ay, mu_max, want_mu=True):
+                       h, kernel, support, alpha, beta, drho, ax, ay, mu_max, with_beta=True):
     """E1, the pressure term of E2 and E4-E5 in one pass over the pairs.
 
     E1: drho_i/dt = sum_j m_j v_ij . grad_i W_ij
@@ -73,27 +77,29 @@ def pressure_viscosity(particles, n, nbr, count, x, y, vx, vy, rho, pr, snd, mas
     Pi_ij = (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij for approaching pairs
     (v_ij . r_ij < 0), E5 mu_ij = h v_ij . r_ij / (r_ij^2 + (0.1 h)^2); c_ij
     and rho_ij pair means of the local Tait sound speed ``snd`` and density.
-    Used when a scene has both effects.  With ``want_mu``, ``mu_max[i]``
+    Used when a scene has both effects.  With ``with_beta``, ``mu_max[i]``
     receives max_j |mu_ij| of the approaching pairs, for the viscous time
-    step; without (beta = 0, where that step does not read it), nothing is
-    written there and each pair costs a few operations less.
+    step.  Without (for beta = 0, the paper's value), the loop takes beta as
+    0, writes nothing to ``mu_max`` (the viscous time step reads it only
+    through beta) and sums Pi_ij with one division instead of two: the same
+    E4 to rounding, and a few operations less per pair.
     """
     for s in prange(n):
         i = particles[s]
-        # one straight-line row per (kernel, want_mu): constants once inlined
+        # one straight-line row per (kernel, with_beta): constants once inlined
         if kernel == GAUSSIAN:
-            if want_mu:
+            if with_beta:
                 r = _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, GAUSSIAN, support, alpha, beta, True)
             else:
                 r = _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, GAUSSIAN, support, alpha, beta, False)
-        elif want_mu:
+        elif with_beta:
             r = _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, WENDLAND_C2, support, alpha, beta, True)
         else:
             r = _pv_row(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, h, WENDLAND_C2, support, alpha, beta, False)
         drho[i] += r[0]
         ax[i] += r[1]
         ay[i] += r[2]
-        if want_mu:
+        if with_beta:
             mu_max[i] = i64_as_f64(r[3])
 
 

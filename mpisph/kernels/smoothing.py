@@ -13,7 +13,7 @@ and predicts perfectly):
 """
 import math
 
-from ..jit import jit
+from ..jit import VECTOR_FASTMATH, jit
 from .vmath import exp_neg
 
 GAUSSIAN = 0
@@ -53,15 +53,17 @@ def f(r, h, kernel):
     return -35.0 / (4.0 * math.pi * h * h * h * h) * t * t * t
 
 
-@jit(error_model="numpy")       # no division check: it is inlined into vectorised loops
+@jit(error_model="numpy", fastmath=set(VECTOR_FASTMATH))   # as the pair loops it is inlined into (jit.vjit)
 def f_r2(r2, h, kernel):
-    """F as a function of r^2, the pair loops' form: branch-free and
-    vectorisable (the Gaussian through :func:`vmath.exp_neg`, no square
-    root; Wendland C2 with its square root).  Same values as :func:`f` to
-    rounding; zero beyond the support."""
+    """F as a function of r^2 for r^2 < support^2, the pair loops' form:
+    branch-free and vectorisable (the Gaussian through :func:`vmath.exp_neg`,
+    no square root; Wendland C2 with its square root).  Same values as
+    :func:`f` to rounding inside the support; beyond it the value is
+    meaningless, and the caller masks it (``f_r2(...) if r2 < support2 else
+    0.0``): one select per pair, where a second one inside cost the fused
+    loop 8 % (docs/performance.md)."""
     h2 = h * h
     if kernel == GAUSSIAN:
-        v = -2.0 / (math.pi * h2 * h2) * exp_neg(-r2 * (1.0 / h2))
-        return v if r2 < 9.0 * h2 else 0.0
-    t = max(1.0 - 0.5 * math.sqrt(r2) / h, 0.0)
+        return -2.0 / (math.pi * h2 * h2) * exp_neg(-r2 * (1.0 / h2))
+    t = 1.0 - 0.5 * math.sqrt(r2) / h
     return -35.0 / (4.0 * math.pi * h2 * h2) * t * t * t
