@@ -1,4 +1,5 @@
 """Tier 1: properties of the smoothing kernels and of the cell grid."""
+import os
 import math
 import subprocess
 import sys
@@ -281,3 +282,26 @@ def test_fused_equation_of_state_pass_equals_the_two_passes(gamma):
                                    p2, pr2, c2)
     assert np.array_equal(p1, p2) and np.array_equal(pr1, pr2) and np.array_equal(c1, c2)
     assert np.all(c2[5:190] > 0) and np.all(c2[:5] == 0)
+
+
+def test_numba_cache_folder_follows_every_source_file(tmp_path):
+    """numba checks a cached function against its own file only: a loop of
+    pairs.py would keep a stale kernel inlined from smoothing.py.  The cache
+    folder is named by a hash of all of mpisph's sources, so an edit of any
+    file moves it, and the old folder is removed."""
+    import shutil
+    from pathlib import Path
+    pkg = Path(__file__).resolve().parents[1] / "mpisph"
+    shutil.copytree(pkg, tmp_path / "mpisph", ignore=shutil.ignore_patterns("__pycache__"))
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    ask = [sys.executable, "-c", "import mpisph.jit, numba, os; os.makedirs(numba.config.CACHE_DIR); "
+           "print(numba.config.CACHE_DIR)"]
+    first = Path(subprocess.run(ask, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.strip())
+    assert first.parent == tmp_path / "mpisph" / "__pycache__" and first.is_dir()
+    again = Path(subprocess.run(ask[:2] + [ask[2].replace("os.makedirs(numba.config.CACHE_DIR); ", "")], cwd=tmp_path,
+                                env=env, capture_output=True, text=True, check=True).stdout.strip())
+    assert again == first                                   # same sources, same folder
+    with open(tmp_path / "mpisph" / "kernels" / "smoothing.py", "a") as fh:
+        fh.write("\n# an edit\n")
+    moved = Path(subprocess.run(ask, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.strip())
+    assert moved != first and moved.is_dir() and not first.exists()
