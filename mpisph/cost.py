@@ -15,12 +15,13 @@ import math
 from . import geometry
 
 # (kernel, h/dx) -> particle-steps/s on 1 core (1 rank x 1 thread), and the
-# 2 ranks x 1 thread speed-up (the lowest of the Gaussian's two), from one run of
-#   scripts/bench.py --cases channel --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --configs 1x1 2x1
-RATES_1CORE = {("gaussian", 1.2): 1.052e6, ("gaussian", 1.5): 0.771e6,
-               ("wendland_c2", 1.2): 2.107e6, ("wendland_c2", 1.5): 1.524e6}
-SPEEDUP_2RANKS = 1.71
-RATES_MEASURED = "2026-12-17, AMD EPYC (docs/performance.md)"
+# 2 ranks x 1 thread speed-up over it (the lower of the Gaussian's two): the
+# medians of three runs of this tree in one run of
+#   scripts/bench.py --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --configs 1x1 2x1 --baseline --repeat 3
+RATES_1CORE = {("gaussian", 1.2): 1.263e6, ("gaussian", 1.5): 0.945e6,
+               ("wendland_c2", 1.2): 2.822e6, ("wendland_c2", 1.5): 2.048e6}
+SPEEDUP_2RANKS = 1.93
+RATES_MEASURED = "2026-12-17 (run 8), AMD EPYC (docs/performance.md)"
 
 
 def rate_1core(kernel, h_over_dx):
