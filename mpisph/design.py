@@ -105,14 +105,15 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
-               extra_effects=(), sound_speed_factor=10.0, friction_count="particle"):
+               extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian"):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
     appended to the effects (e.g. the density filter and the hydrostatic
     re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
     c_s = factor x max_speed (max_speed = SPEED_MARGIN x V), ``friction_count``
-    is walls.friction_count (E17 once per particle, or once per wall pair)."""
+    is walls.friction_count (E17 once per particle, or once per wall pair),
+    ``kernel`` is particles.kernel."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
@@ -144,6 +145,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f"periodic_x = {'true' if periodic else 'false'}",
         "",
         "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {h_over_dx:g}",
+        *([f'kernel = "{kernel}"'] if kernel != "gaussian" else []),
         "",
         "[physics]", f"gravity_m_s2 = [{gx:.7g}, {gy:.8g}]", f"alpha = {d['alpha']:.6g}",
         f"max_speed_m_s = {v_max:.4g}", f"sound_speed_factor = {sound_speed_factor:g}",

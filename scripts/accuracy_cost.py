@@ -26,7 +26,9 @@ memory is its own):
 
 * ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
-  long, 4 relaxation times, at dx = 0.1, 0.075, 0.06 m (D_a = 0.17, 0.13,
+  long, 4 relaxation times, with the calibrated model (Gaussian, h = 1.5 dx)
+  and with Wendland C2 at h = 2 dx (the same second moment, support 4 dx
+  instead of 4.5 dx), each at dx = 0.1, 0.075, 0.06 m (D_a = 0.17, 0.13,
   0.10) with the paper's alpha = 0.01, and at dx = 0.075 with alpha from
   the similarity criterion E30 (C_alpha D_a / kappa = 1; no alpha >= 0
   meets it at D_a > kappa / 2.5 = 0.16); a complete run of the same scene
@@ -144,6 +146,9 @@ def measure_still_water(sim, sc):
 
 
 REACH_ROW = dict(c_rough=0.004, q_m2s=2.0, depth_m=0.593, manning_n=0.0213)     # Table 1
+# (kernel, h/dx) of the reach ladders: the calibrated model (mpisph.design.H_OVER_DX) and Wendland C2
+# at the h of the same second moment (<r^2> = h^2 for the Gaussian, 5/9 h^2 for Wendland C2 in 2-D)
+REACH_MODELS = (("gaussian", 1.5), ("wendland_c2", 2.0))
 
 
 def reach_scene(spec):
@@ -155,7 +160,8 @@ def reach_scene(spec):
     row = dict(REACH_ROW, alpha=spec["alpha"] if spec["alpha"] != "E30" else
                cal.alpha_for_similarity(spec["dx"] / REACH_ROW["depth_m"]))
     spec["alpha_used"] = row["alpha"]
-    text = table1.reach_scene(row, spec["dx"], 1.2, 8.0, 4.0, "accuracy_cost_reach")
+    text = table1.reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
+                              kernel=spec["kernel"])
     spec["scene_text"] = text
     return from_dict(tomllib.loads(text), "accuracy_cost_reach.toml")
 
@@ -252,12 +258,15 @@ def ladders(names, quick):
             runs.append(dict(ladder="still_water options", case="still_water", res=r, filter=filt, reinit=reinit,
                              label=f"H/{r} {lab}"))
     if "reach" in names:
-        for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
-            if quick and dx < 0.07:
-                continue
-            runs.append(dict(ladder="reach dx, alpha = 0.01" if alpha == 0.01 else "reach dx, alpha by E30",
-                             case="reach", dx=dx, alpha=alpha, res=round(1 / dx, 6),
-                             label=f"dx = {dx} alpha {alpha}"))
+        for kernel, hdx in REACH_MODELS:
+            for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
+                if quick and dx < 0.07:
+                    continue
+                name = "" if kernel == "gaussian" else f"{kernel} "
+                runs.append(dict(ladder=f"reach {name}dx, alpha = 0.01" if alpha == 0.01 else
+                                 f"reach {name}dx, alpha by E30", case="reach", dx=dx, alpha=alpha,
+                                 res=round(1 / dx, 6), kernel=kernel, h_over_dx=hdx,
+                                 label=f"{name}h {hdx:g} dx = {dx} alpha {alpha}"))
     return runs
 
 

@@ -92,6 +92,8 @@ def main(argv=None):
     ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V")
     ap.add_argument("--friction-count", choices=("particle", "pair"), default="particle",
                     help="E17 once per fluid particle near a wall, or once per wall particle within r0")
+    ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian",
+                    help="smoothing kernel of every reach (wendland_c2: support 2h instead of 3h)")
     ap.add_argument("--out", default="runs/table1")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--analyse-only", action="store_true", help="analyse existing runs, run nothing")
@@ -109,7 +111,7 @@ def main(argv=None):
         if not a.analyse_only:
             text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}", a.alpha,
                                extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
-                               friction_count=a.friction_count)
+                               friction_count=a.friction_count, kernel=a.kernel)
             t0 = time.perf_counter()
             run_row(text, folder, comm)
             wall = time.perf_counter() - t0

@@ -68,3 +68,16 @@ def test_design_warns_outside_the_calibration():
 def test_design_bad_input(args, msg):
     r = cli(["design"] + args)
     assert r.returncode == 2 and msg in r.stderr, (r.returncode, r.stderr)
+
+
+def test_scene_text_carries_the_kernel(tmp_path):
+    # scripts/table1.py --kernel and the reach ladders of scripts/accuracy_cost.py write the kernel
+    # into the reach; the default is the calibrated Gaussian, whose scene names no kernel
+    from mpisph import design as des
+    d = cal.design(2.0, 0.0213, 0.01, alpha=0.01, dx=0.1)
+    for kernel, hdx in (("gaussian", des.H_OVER_DX), ("wendland_c2", 2.0)):
+        path = tmp_path / f"{kernel}.toml"
+        path.write_text(des.scene_text(d, "periodic", 8.0, h_over_dx=hdx, kernel=kernel))
+        sc = load(path)
+        assert (sc.particles.kernel, sc.particles.h_over_dx) == (kernel, hdx)
+    assert "kernel" not in des.scene_text(d, "periodic", 8.0)
