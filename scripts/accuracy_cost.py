@@ -304,7 +304,9 @@ def plot(rows, png):
         for r in rs:
             ax.annotate(r["label"].split(" ", 1)[-1] if "options" in name else r["label"],
                         (r["wall_s"], r["error"]), fontsize=6, xytext=(3, 3), textcoords="offset points")
-    ax.set_xlabel("wall time of the run (s, 1 rank x 1 thread)")
+    ranks = sorted({r.get("ranks", 1) for r in rows})
+    ax.set_xlabel("wall time of the run (s, " + (f"{ranks[0]} rank(s)" if len(ranks) == 1 else
+                  "the reach runs on " + " / ".join(map(str, ranks[1:])) + " ranks, the others on 1") + " x 1 thread)")
     ax.set_ylabel("error (relative)")
     ax.set_title("accuracy against cost (lines: Pareto front of each ladder)")
     ax.legend(fontsize=8)
@@ -357,7 +359,7 @@ def main():
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")),
                platform.processor())
     print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, numba {numba.__version__}; "
-          f"each run 1 rank x 1 thread", flush=True)
+          f"each run 1 rank x 1 thread (the reach runs: {args.ranks_reach} ranks x 1 thread)", flush=True)
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     rows = []
     out = Path(args.out)
