@@ -17,6 +17,10 @@ has MPI and there are several ranks; otherwise gathered to rank 0.  It holds
   ``scene_resolved`` (for the compatibility check), and ``complete`` = 1,
   set last.
 
+Written every ``checkpoint.interval_s`` (and wall / step intervals), on a
+stop, and at the end of a run that reached ``time.end_s`` (so that a larger
+end_s continues from there).
+
 Atomic: the file is written as ``.checkpoint_S.h5.tmp`` and renamed once
 complete; the newest ``checkpoint.keep`` (default 2) are kept.  A crash while
 writing leaves only a ``.tmp`` file, which :func:`latest` ignores, so the

@@ -65,6 +65,7 @@ class Simulation:
         self.stop_requested = False    # set by a signal handler: checkpoint and stop at the next step
         self.stopped = None            # why run() stopped early: "steps" or "signal"
         self.last_checkpoint = None
+        self._ck_step = None           # the step of the newest checkpoint written or restored
         self._n_checkpoints = 0
 
     def _initial_fluid(self):
@@ -120,6 +121,7 @@ class Simulation:
                 summed = {k: ([0.0] * len(v) if isinstance(v, list) else 0) for k, v in summed.items()}
             e.set_state(meta["effects_same"].get(e.name, {}), summed)
         self._resume = meta["output"]
+        self._ck_step = st.step_count
         return meta
 
     def _checkpoint(self):
@@ -128,6 +130,7 @@ class Simulation:
         self._n_checkpoints += 1
         crash = os.environ.get("MPISPH_TEST_CRASH_IN_CHECKPOINT", "") == str(self._n_checkpoints)
         self.last_checkpoint = checkpoint.write(self, self.folder, crash_for_test=crash)
+        self._ck_step = self.stepper.step_count
         self.stepper.force_rebuild()          # as a restart from this file will
         if self.decomp.rank == 0 and self.log:
             self.log.write(f"[mpisph] checkpoint {self.last_checkpoint.name} at t = {self.stepper.t:.6g} s\n")
@@ -266,6 +269,11 @@ class Simulation:
         if (writer is not None and not self.stopped and writer.index[-1][1] < st.t
                 and (whole or st.t >= sc.time.end_s * (1 - 1e-12))):
             writer.write(st.t, st.step_count, self._with_pressure())    # the final state
+        if (checkpoints and whole and not self.stopped and st.t >= sc.time.end_s * (1 - 1e-12)
+                and st.step_count != self._ck_step):
+            # the end state, so that a run with a larger time.end_s goes on from here (its last
+            # step was cut to land on end_s, which a run straight to the larger end_s would not do)
+            self._checkpoint()
         self.wall_seconds = time.perf_counter() - wall0
         self.particle_steps = float(d.sum([psteps_local])[0])
         if d.rank == 0 and self.log:

@@ -2,7 +2,8 @@
 equals the run that went through, with inflow, outflow, the density filter
 and the re-initialisation active, on 2 ranks and restarted on 1; a signal
 leaves a valid checkpoint; a crash while writing one leaves the previous one
-usable; a restart from another scene is refused."""
+usable; a finished run goes on from its end when end_s is raised; a restart
+from another scene is refused."""
 import json
 import shutil
 import signal
@@ -99,6 +100,41 @@ def test_four_rank_checkpoint_restarted_on_three_ranks(runs):
     r = mpirun(3, ["-m", "mpisph", "run", SCENE, "--restart", folder])
     assert r.returncode == 0, r.stderr
     assert_same_run(whole, folder)
+
+
+def test_a_finished_run_goes_on_from_its_end_with_a_larger_end_time(runs, tmp_path):
+    """A run that reaches time.end_s writes a checkpoint of its end state, so
+    raising end_s and restarting continues from there, recomputing nothing."""
+    base, whole, _, _ = runs
+    info = json.loads((whole / "run.json").read_text())
+    assert info["status"] == "complete"
+    meta, _, data = checkpoint.read(checkpoint.latest(whole))
+    assert meta["step"] == info["steps"] and meta["t"] == pytest.approx(0.6, abs=1e-12)
+    assert len(data["id"]) == info["final"]["n"]
+    folder = base / "extended"
+    shutil.copytree(whole, folder)
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 0.7"))
+    r = cli(["run", longer, "--restart", folder])
+    assert r.returncode == 0, r.stderr
+    done = json.loads((folder / "run.json").read_text())
+    assert done["status"] == "complete" and done["t_end"] == pytest.approx(0.7, abs=1e-12)
+    assert done["steps"] > info["steps"]
+    with h5py.File(folder / "snapshots.h5", "r") as h:
+        times = sorted(float(h[k].attrs["time_s"]) for k in h if k.startswith("snap_"))
+    assert times[-1] == pytest.approx(0.7, abs=1e-12) and len(set(times)) == len(times)
+    with h5py.File(folder / "profiles.h5", "r") as h:
+        n = int(h.attrs["records"])
+        t = h["time"][:n]
+    assert n == 15 and np.allclose(np.diff(t), 0.05, atol=1e-3)          # 0, 0.05, ..., 0.7
+    assert t[-1] == pytest.approx(0.7, abs=1e-3)
+    f, f0 = done["final"], info["final"]
+    assert f["injected"] > f0["injected"] and f["left"] > f0["left"]
+    assert f["n"] - f0["n"] == (f["injected"] - f0["injected"]) - (f["left"] - f0["left"])
+    # restarting it again with the same end time has nothing to do
+    r = cli(["run", longer, "--restart", folder])
+    assert r.returncode == 0, r.stderr
+    assert json.loads((folder / "run.json").read_text())["steps"] == done["steps"]
 
 
 def test_crash_during_a_checkpoint_write_leaves_the_previous_one(runs):
