@@ -59,6 +59,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from mpisph.design import H_OVER_DX  # noqa: E402  (the calibrated h/dx)
 G = 9.81
 A = 0.25          # dam-break column width (cases/dam_break.toml)
 
@@ -146,9 +147,9 @@ def measure_still_water(sim, sc):
 
 
 REACH_ROW = dict(c_rough=0.004, q_m2s=2.0, depth_m=0.593, manning_n=0.0213)     # Table 1
-# (kernel, h/dx) of the reach ladders: the calibrated model (mpisph.design.H_OVER_DX) and Wendland C2
-# at the h of the same second moment (<r^2> = h^2 for the Gaussian, 5/9 h^2 for Wendland C2 in 2-D)
-REACH_MODELS = (("gaussian", 1.5), ("wendland_c2", 2.0))
+# (kernel, h/dx) of the reach ladders: the calibrated model and Wendland C2 at the h of the same
+# second moment (<r^2> = h^2 for the Gaussian, 5/9 h^2 for Wendland C2 in 2-D: 1.5 dx x 3/sqrt(5) = 2.0 dx)
+REACH_MODELS = (("gaussian", H_OVER_DX), ("wendland_c2", 2.0))
 
 
 def reach_scene(spec):
