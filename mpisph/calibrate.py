@@ -4,13 +4,15 @@ short periodic-reach runs.
 E31 alone recovers the paper's own C_rough only to about 20 % (median), so
 this iterates: run a periodic reach at the target depth with a trial C_rough,
 measure its uniform flow (mpisph.analysis: the last quarter of the run must be
-steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough by the
-secant method on log C against log n (one step of n ~ C^(1/2) first: the wall
-stress rho C_rough v^2 balances the pull, so V ~ C^(-1/2) and n ~ C^(1/2)),
-from the third run on by a least-squares line of log n on log C through all
-runs (a small reach measures n only to a few %: measured +-5 % at D_a = 0.17,
-6 particles deep, where n also saturates near 0.030 for C_rough >= 0.021),
-starting from the E31 estimate, until |n_sim / n_target - 1| <= tol.
+steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough, until
+|n_sim / n_target - 1| <= tol.  The start is the calibrated model's own
+relation (mpisph.calibration.c_rough_balance; E31 where it gives none).  The
+steps of the first two runs keep the run's measured band deficit V - v_b
+(mpisph.calibration.balance_step: the E17 friction on the band balances the
+pull, E7); from the third run on, a least-squares line of log n on log C
+through all runs (a small reach measures n only to a few %: measured +-5 % at
+D_a = 0.17, 6 particles deep, where n also saturates near 0.030 for
+C_rough >= 0.021).
 
 Every rank runs the loop (launch it under mpiexec like ``run``): each reach
 is a collective simulation; rank 0 analyses the profiles and broadcasts.
@@ -75,6 +77,36 @@ def run_reach(scene_text, folder, comm, log, extensions=3):
     return wall, res, err
 
 
+def next_c_rough(c, res, n_target, slope):
+    """The step of the first runs: keep the band's measured deficit V - v_b
+    (mpisph.calibration.balance_step) and ask for the target's velocity at
+    the reach's depth; where the band would stop, n ~ C^(1/2) (V ~ C^(-1/2))."""
+    depth = res["depth"]
+    target_v = float(cal.manning_n(depth, 1.0, slope)) / n_target          # E8 at the reach's depth
+    c_new = cal.balance_step(c, res["velocity"], target_v, depth, slope)
+    if not c_new > 0:
+        c_new = c * (n_target / res["manning_n"]) ** 2
+    return min(max(c_new, 0.25 * c), 4.0 * c)
+
+
+def fitted_c_rough(ok, n_target, say, d_a):
+    """From the third run on: least squares of ln n on ln C over every run so
+    far (a reach of a few hundred particles measures n to a few %, and a step
+    from the last run alone chases that noise).  None if all runs had one C."""
+    lc = np.log([h["c_rough"] for h in ok])
+    ln = np.log([h["n"] for h in ok])
+    if not np.ptp(lc) > 0:
+        return None
+    p, a0 = np.polyfit(lc, ln, 1)
+    if p < 0.1:
+        scatter = float(np.std(ln - (a0 + p * lc)))
+        say(f"[calibrate] n hardly depends on C_rough here (ln n ~ {p:.2f} ln C, scatter "
+            f"{100 * scatter:.1f} %): the target may be out of reach at D_a = {d_a:.3g}")
+    p = min(max(p, 0.1), 2.0)
+    c_fit = math.exp((math.log(n_target) - a0) / p)
+    return min(max(c_fit, 0.25 * min(h["c_rough"] for h in ok)), 4.0 * max(h["c_rough"] for h in ok))
+
+
 def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max_iter=8, length=None,
               end_s=None, out="runs/calibrate", comm=None, log=sys.stdout, c0=None):
     """Iterate periodic reaches; returns dict(c_rough, n, iterations=[...], converged, scene_text)."""
@@ -84,11 +116,13 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
     d = reach_design(n_target, slope, dx, alpha, q=q, depth=depth)
     c = d["c_rough"] if c0 is None else c0
     if not c > 0:
-        raise ValueError(f"E31 gives no positive C_rough here (got {c}); pass a start value")
+        raise ValueError(f"neither the band balance nor E31 gives a positive C_rough here (got {c}); "
+                         f"pass a start value")
     history = []
     say = (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
     say(f"[calibrate] target n = {n_target:g} at H = {d['depth']:.4g} m, S0 = {slope:g}, dx = {dx:g} m, "
-        f"alpha = {d['alpha']:g}; E31 start C_rough = {c:.5g}")
+        f"alpha = {d['alpha']:g}; start C_rough = {c:.5g} "
+        f"({'given' if c0 is not None else d['c_rough_from']}; E31 gives {d['c_rough_e31']:.5g})")
     text = None
     for it in range(1, max_iter + 1):
         dd = dict(d, c_rough=c)
@@ -107,41 +141,21 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
         if abs(n_sim / n_target - 1) <= tol:
             break
         ok = [h for h in history if h["n"] == h["n"]]
-        if len(ok) >= 3:
-            # least squares of ln n on ln C over every run so far: a reach of a few
-            # hundred particles measures n to a few %, and a secant through the
-            # last two points chases that noise
-            lc = np.log([h["c_rough"] for h in ok])
-            ln = np.log([h["n"] for h in ok])
-            if np.ptp(lc) > 0:
-                p, a0 = np.polyfit(lc, ln, 1)
-                scatter = float(np.std(ln - (a0 + p * lc)))
-                if p < 0.1:
-                    say(f"[calibrate] n hardly depends on C_rough here (ln n ~ {p:.2f} ln C, scatter "
-                        f"{100 * scatter:.1f} %): the target may be out of reach at D_a = {dx / d['depth']:.3g}")
-                p = min(max(p, 0.1), 2.0)
-                c_fit = math.exp((math.log(n_target) - a0) / p) if p > 0.1 else c * (n_target / n_sim) ** (1 / p)
-                c = min(max(c_fit, 0.25 * min(h["c_rough"] for h in ok)), 4.0 * max(h["c_rough"] for h in ok))
-                continue
-        if len(ok) >= 2 and ok[-1]["n"] != ok[-2]["n"] and ok[-1]["c_rough"] != ok[-2]["c_rough"]:
-            (c1, n1), (c2, n2) = (ok[-2]["c_rough"], ok[-2]["n"]), (ok[-1]["c_rough"], ok[-1]["n"])
-            p = math.log(n2 / n1) / math.log(c2 / c1)            # local exponent d ln n / d ln C
-            p = min(max(p, 0.1), 2.0)                            # keep the step sane
-        else:
-            p = 0.5
-        c = c * (n_target / n_sim) ** (1.0 / p)
+        c_fit = fitted_c_rough(ok, n_target, say, dx / d["depth"]) if len(ok) >= 3 else None
+        c = c_fit if c_fit is not None else next_c_rough(c, res, n_target, slope)
     last = history[-1]
     converged = last["n"] == last["n"] and abs(last["n"] / n_target - 1) <= tol
     final = des.scene_text(dict(d, c_rough=last["c_rough"]), "periodic", length, name="calibrated", end_s=end_s)
     total = sum(h["wall_s"] for h in history)
     say(f"[calibrate] {'converged' if converged else 'NOT converged'} after {len(history)} runs "
         f"({total:.0f} s wall): C_rough = {last['c_rough']:.5g}, n = {last['n']:.5g} "
-        f"(E31 gave {d['c_rough']:.5g})")
+        f"(the start was {history[0]['c_rough']:.5g}; E31 gives {d['c_rough_e31']:.5g})")
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
         (out / "calibration.json").write_text(json.dumps(dict(target_n=n_target, slope=slope, dx=dx, alpha=d["alpha"],
-                                                              depth=d["depth"], e31_c_rough=d["c_rough"],
+                                                              depth=d["depth"], e31_c_rough=d["c_rough_e31"],
+                                                              balance_c_rough=d["c_rough_balance"],
                                                               converged=converged, iterations=history,
                                                               wall_s=total), indent=1))
     return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history,
-                scene_text=final, e31=d["c_rough"], wall_s=total)
+                scene_text=final, e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total)

@@ -10,6 +10,10 @@ The design chain a user follows (``mpisph design``):
     H, alpha  --E30--> dx (D_a = kappa / C_alpha), or dx --E30--> alpha
     n, H      --E12--> k_s;  H, S0 --E10--> v*;  E28 --> a;  E23 --> b
     everything --E31--> C_rough (with C_e of E25, 1.74 by default)
+
+E31 is the paper's relation, for the paper's model.  ``design`` gives the
+C_rough of mpisph's calibrated model from its own force balance
+(``c_rough_balance``, measured on its reaches), E31's beside it.
 """
 import math
 
@@ -163,6 +167,54 @@ def c_rough_for_n(n, depth, slope, dx, alpha, r0=None, c_e=C_E, velocity=None, g
     return g * (depth - d_e) * n * n / depth ** (4.0 / 3.0) * ratio * ratio
 
 
+# ------------------------------------------------- the model's own relation (not the paper's)
+# In steady uniform flow the bed carries the weight's pull (E7), and mpisph's bed
+# is the friction of E17 on the fluid particles within r0 of it (the "band"):
+#     (H / dx^2) g S0 = N_b C_rough <v_b^2> / r0      per metre of bed,
+# H / dx^2 particles in all, N_b in the band, <v_b^2> their mean square speed.
+# With k_b = N_b dx^2 / r0 (the band's rows) and v_b = V - Delta v* (the band
+# slower than the mean by Delta shear velocities):
+#     C_rough = g H S0 / (k_b (V - Delta v*)^2).
+# k_b and Delta(D_a) are properties of the calibrated model (Gaussian,
+# h = 1.5 dx, alpha = 0.01, c_s = 10 x 1.3 V, no regularisation), measured on
+# its periodic reaches, not taken from the paper: scripts/friction_balance.py
+# measures them from docs/alpha_law.csv and docs/table1.csv and checks them on
+# reaches it did not use (docs/calibrate.md).
+BAND_ROWS = 1.75                 # k_b: fluid particles within r0 of the bed, in rows
+BAND_DEFICIT = (0.1370, 1.3335)   # Delta = c D_a^-p: a least-squares fit of ln Delta on ln D_a
+BAND_FIT_RANGE = {"d_a": (0.042, 0.25), "alpha": (0.001, 0.03)}   # where it was measured and checked
+
+
+def band_deficit(d_a, coef=BAND_DEFICIT):
+    """Delta = (V - v_b) / v* of the calibrated model at discretisation D_a."""
+    c, p = coef
+    return c * d_a ** -p
+
+
+def band_speed(c_rough, depth, slope, k_b=BAND_ROWS, g=G):
+    """v_b = sqrt(g H S0 / (k_b C_rough)): the band's r.m.s. speed that
+    balances the pull (E7 with E17)."""
+    return np.sqrt(g * depth * slope / (k_b * c_rough))
+
+
+def c_rough_balance(n, depth, slope, dx, velocity=None, k_b=BAND_ROWS, coef=BAND_DEFICIT, g=G):
+    """The C_rough that gives Manning n at depth H in the calibrated model:
+    g H S0 / (k_b (V - Delta(D_a) v*)^2), V from E8 unless given.  NaN where
+    the band would not move forwards (V <= Delta v*)."""
+    v = manning_n(depth, 1.0, slope) / n if velocity is None else velocity
+    v_b = v - band_deficit(dx / depth, coef) * shear_velocity(depth, slope, g)
+    return g * depth * slope / (k_b * v_b * v_b) if v_b > 0 else math.nan
+
+
+def balance_step(c_rough, velocity, target_velocity, depth, slope, k_b=BAND_ROWS, g=G):
+    """The next C_rough of ``mpisph calibrate``: a reach at C_rough ran at V;
+    keep its measured deficit V - v_b and ask for V_target:
+    C' = C (v_b / (v_b + V_target - V))^2.  NaN where the band would stop."""
+    v_b = band_speed(c_rough, depth, slope, k_b, g)
+    v_new = v_b + target_velocity - velocity
+    return c_rough * (v_b / v_new) ** 2 if v_new > 0 else math.nan
+
+
 def design(q, n, slope, alpha=None, dx=None, c_e=C_E, g=G):
     """Everything ``mpisph design`` prints, as a dict.
 
@@ -184,7 +236,11 @@ def design(q, n, slope, alpha=None, dx=None, c_e=C_E, g=G):
     ks = float(ks_from_n(n, depth, g))
     a = float(log_law_a(u_star, alpha, d_a))
     b = float(log_law_b(velocity, a, depth, ks))
+    e31 = float(c_rough_for_n(n, depth, slope, dx, alpha, c_e=c_e, velocity=velocity, g=g))
+    balance = float(c_rough_balance(n, depth, slope, dx, velocity=velocity, g=g))
+    # C_rough: the model's own relation where it gives one, E31 where it does not
+    c_rough, source = (balance, "balance") if balance > 0 else (e31, "E31")
     return dict(q=q, n=n, slope=slope, depth=depth, velocity=velocity, froude=velocity / math.sqrt(g * depth),
                 alpha=float(alpha), dx=float(dx), d_a=float(d_a), similarity=float(similarity_number(alpha, d_a)),
-                u_star=u_star, ks=ks, a=a, b=b, c_e=c_e,
-                c_rough=float(c_rough_for_n(n, depth, slope, dx, alpha, c_e=c_e, velocity=velocity, g=g)))
+                u_star=u_star, ks=ks, a=a, b=b, c_e=c_e, c_rough=c_rough, c_rough_from=source,
+                c_rough_e31=e31, c_rough_balance=balance)

@@ -64,7 +64,8 @@ def _parser():
     k.add_argument("--max-iter", type=int, default=8, help="most reach runs (default 8)")
     k.add_argument("--length", type=float, help="reach length (m; default max(10 m, 4 H))")
     k.add_argument("--end-s", type=float, help="simulated time of each run (default 4 V / (2 g S0))")
-    k.add_argument("--start", type=float, metavar="C", help="first C_rough (default: E31)")
+    k.add_argument("--start", type=float, metavar="C",
+                   help="first C_rough (default: the calibrated model's band balance, E31 where it gives none)")
     k.add_argument("--out", default="runs/calibrate", help="folder for the runs (default runs/calibrate)")
     k.add_argument("--write-scene", metavar="FILE", help="write the calibrated periodic reach scene here")
     return ap
@@ -137,8 +138,8 @@ def design(args):
         dx = float(f"{d['dx']:.3g}")
         d = cal.design(args.discharge, args.manning, args.slope, alpha=d["alpha"], dx=dx)
     if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]):
-        return _fail(f"E31 gives no positive C_rough for q = {args.discharge}, n = {args.manning}, "
-                     f"S0 = {args.slope} at dx = {d['dx']:.3g} m (C_e r0 is not inside the water column)")
+        return _fail(f"neither the band balance nor E31 gives a positive C_rough for q = {args.discharge}, "
+                     f"n = {args.manning}, S0 = {args.slope} at dx = {d['dx']:.3g} m")
     print(des.report(d, args.lengths))
     if args.write_scene:
         from pathlib import Path

@@ -37,8 +37,23 @@ def cost(d, length_m):
                 hours=e["est_seconds_1core"] / 3600.0, hours_2ranks=e["est_seconds_2ranks"] / 3600.0, c_s=e["c_s"])
 
 
+def source(d):
+    """Where the design's C_rough comes from, in words."""
+    if d.get("c_rough_from") == "balance":
+        return "the calibrated model's band balance, mpisph.calibration.c_rough_balance"
+    return "E31"
+
+
 def warnings(d):
     out = []
+    lo_a, hi_a = cal.BAND_FIT_RANGE["alpha"]
+    lo_d, hi_d = cal.BAND_FIT_RANGE["d_a"]
+    if d.get("c_rough_from") != "balance":
+        out.append("the band balance gives no C_rough here (the band would not move forwards): "
+                   "C_rough is E31's; calibrate with `mpisph calibrate`")
+    elif not (lo_a <= d["alpha"] <= hi_a and lo_d * 0.9 <= d["d_a"] <= hi_d * 1.1):
+        out.append(f"the band balance was measured at D_a {lo_d:g}-{hi_d:g} and alpha {lo_a:g}-{hi_a:g} "
+                   f"(here D_a {d['d_a']:.3g}, alpha {d['alpha']:.3g}): check C_rough with `mpisph calibrate`")
     lo, hi = SIMILARITY_OK
     s = d["similarity"]
     if not lo <= s <= hi:
@@ -50,7 +65,7 @@ def warnings(d):
         lo, hi = CALIBRATED[key]
         if not lo <= d[key] <= hi:
             out.append(f"{label} = {d[key]:.4g} is outside the range the paper calibrated [{lo:g}, {hi:g}]: "
-                       f"E31 is an extrapolation; check it with `mpisph calibrate`")
+                       f"C_rough is an extrapolation; check it with `mpisph calibrate`")
     lo, hi = KS_RELIABLE
     if not lo <= d["ks"] <= hi:
         out.append(f"E12 gives k_s = {d['ks']:.3g} m, where E31 is unreliable (it misses the paper's own "
@@ -70,7 +85,8 @@ def report(d, lengths=(400.0, 1500.0)):
         f"h = {H_OVER_DX} dx",
         f"similarity     C_alpha D_a / kappa = {d['similarity']:.3g} (E30; C_alpha = {cal.c_alpha(d['alpha']):.4g}, E29)",
         f"log law        k_s = {d['ks']:.3g} m (E12), a = {d['a']:.4g} m/s (E28), b = {d['b']:.4g} m/s (E23)",
-        f"friction wall  C_rough = {d['c_rough']:.4g} (E31, C_e = {d['c_e']:g}, r0 = dx)",
+        f"friction wall  C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
+        f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}",
     ]
     c0 = cost(d, lengths[0])
     lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")
@@ -96,7 +112,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f"# Written by mpisph design: q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}.",
         f"#   Normal depth {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s (E8); dx = {d['dx']:.4g} m "
         f"(D_a = {d['d_a']:.3g}), alpha = {d['alpha']:.4g} (E30 number {d['similarity']:.3g}); "
-        f"C_rough = {d['c_rough']:.4g} (E31).",
+        f"C_rough = {d['c_rough']:.4g} ({source(d)}).",
         f"# {info}, {e['n_fluid']} fluid particles, {e['steps']} steps.",
         f"# Expected run time: about {hours:.2g} h on 1 core, {hours / SPEEDUP_2RANKS:.2g} h on 2 ranks "
         f"(mpisph check).",

@@ -197,6 +197,7 @@ def measure_reach(sim, sc, spec):
                          ph.gravity_m_s2)["x"])
     h_sim = float(cal.normal_depth(REACH_ROW["q_m2s"], res["manning_n"], 0.01))
     return dict(error=abs(h_sim / REACH_ROW["depth_m"] - 1), H_sim=h_sim, n_sim=res["manning_n"],
+                H_reach=res["depth"], V_sim=res["velocity"],
                 n_err=res["manning_n"] / REACH_ROW["manning_n"] - 1, d_a=spec["dx"] / REACH_ROW["depth_m"],
                 wall_in_reach_s=wall, steps=steps, particles=n)
 

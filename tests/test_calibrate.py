@@ -12,9 +12,22 @@ from mpisph import calibrate as calmod
 from mpisph import calibration as cal
 
 
-def fake_reach(k, p):
+def power_law(k, p):
+    """n = k C^p: V of a reach from E8."""
+    return lambda c, depth, s0: depth ** (2 / 3) * math.sqrt(s0) / (k * c ** p)
+
+
+def band_law(deficit):
+    """The band balance with a fixed deficit: V = v_b(C) + deficit."""
+    return lambda c, depth, s0: cal.band_speed(c, depth, s0) + deficit
+
+
+def fake_reach(k, p=None):
     """A run_reach that writes a steady uniform-flow profiles file for the scene's
-    C_rough: depth from the fluid block, V from n = k C^p (E8)."""
+    C_rough: depth from the fluid block, V from n = k C^p (E8), or from the
+    law ``k`` (a function of C, depth and S0) when p is None."""
+    law = power_law(k, p) if p is not None else k
+
     def run(text, folder, comm, log, extensions=3):
         sc = tomllib.loads(text)
         c = sc["walls"]["c_rough"]
@@ -22,8 +35,7 @@ def fake_reach(k, p):
         depth = b["y_max_m"] - b["y_min_m"]
         gx, gy = sc["physics"]["gravity_m_s2"]
         s0 = gx / -gy
-        n = k * c ** p
-        v = depth ** (2 / 3) * math.sqrt(s0) / n
+        v = law(c, depth, s0)
         folder.mkdir(parents=True, exist_ok=True)
         rec, ns = 20, 4
         with h5py.File(folder / "profiles.h5", "w") as h:
@@ -49,13 +61,29 @@ def test_calibrate_converges_to_the_target(monkeypatch, tmp_path, p):
     exact = (target / k) ** (1 / p)
     assert r["c_rough"] == pytest.approx(exact, rel=0.02 / p + 1e-9)
     assert len(r["iterations"]) <= 4
-    # the E31 start, and every iteration is recorded
-    assert r["iterations"][0]["c_rough"] == pytest.approx(r["e31"])
+    # the start is the band balance (E31 recorded beside it), and every iteration is recorded
+    d = calmod.reach_design(target, 0.01, 0.1, 0.01, depth=1.0)
+    assert r["iterations"][0]["c_rough"] == r["start"] == pytest.approx(d["c_rough_balance"], rel=1e-12)
+    assert r["e31"] == pytest.approx(cal.c_rough_for_n(target, 1.0, 0.01, 0.1, 0.01), rel=1e-12)
     saved = json.loads((tmp_path / "calibration.json").read_text())
     assert saved["converged"] and len(saved["iterations"]) == len(r["iterations"])
     # the final scene is a valid periodic reach with the calibrated C_rough
     sc = tomllib.loads(r["scene_text"])
     assert sc["walls"]["c_rough"] == pytest.approx(r["c_rough"], rel=1e-5)
+
+
+def test_calibrate_lands_in_two_runs_where_the_band_deficit_holds(monkeypatch, tmp_path):
+    """A stand-in reach that obeys the band balance with a deficit other than
+    the relation's: the start misses by more than the tolerance, and the
+    balance step from that run lands on the target."""
+    d = calmod.reach_design(0.025, 0.01, 0.1, 0.01, depth=1.0)
+    deficit = 1.5 * cal.band_deficit(d["d_a"]) * d["u_star"]
+    monkeypatch.setattr(calmod, "run_reach", fake_reach(band_law(deficit)))
+    r = calmod.calibrate(0.025, 0.01, 0.1, 0.01, depth=1.0, tol=1e-5, out=tmp_path, log=None)
+    first, second = r["iterations"][:2]
+    assert abs(first["n"] / 0.025 - 1) > 0.01
+    assert r["converged"] and len(r["iterations"]) == 2
+    assert second["n"] == pytest.approx(0.025, rel=1e-5)     # the scene writes C_rough to 6 figures
 
 
 def test_calibrate_stops_at_max_iter(monkeypatch, tmp_path):

@@ -121,3 +121,58 @@ def test_design_similarity_against_figure_8(q, target):
     rec = cal.design(q, n, S0, alpha=0.01)
     assert rec["similarity"] == pytest.approx(1.0, rel=1e-12)
     assert rec["dx"] == pytest.approx(cal.KAPPA / 8.0 * d["depth"], rel=1e-12)
+
+
+# --------------------------------------- the calibrated model's band balance (not the paper's)
+def test_band_balance_is_e7_with_e17():
+    """c_rough_balance puts the band at v_b = V - Delta v*, and at that C_rough
+    the band's E17 friction, k_b C v_b^2 per unit area, is the pull g H S0 (E7)."""
+    h, n, dx = 0.6, 0.0213, 0.1
+    v = cal.manning_n(h, 1.0, S0) / n
+    c = cal.c_rough_balance(n, h, S0, dx)
+    v_b = cal.band_speed(c, h, S0)
+    assert v_b == pytest.approx(v - cal.band_deficit(dx / h) * cal.shear_velocity(h, S0), rel=1e-12)
+    assert cal.BAND_ROWS * c * v_b ** 2 == pytest.approx(9.81 * h * S0, rel=1e-12)
+    # rougher target, larger C_rough; no C_rough where the band would not move forwards
+    assert cal.c_rough_balance(0.025, h, S0, dx) > c
+    assert math.isnan(cal.c_rough_balance(n, h, S0, dx, velocity=0.5 * cal.band_deficit(dx / h)
+                                          * cal.shear_velocity(h, S0)))
+
+
+def test_balance_step_keeps_the_deficit():
+    """One step from a reach that ran at V lands on the target V when the band's
+    deficit V - v_b does not change with C_rough."""
+    h, c1 = 0.6, 0.004
+    deficit = 0.31
+    v1 = cal.band_speed(c1, h, S0) + deficit
+    target = 3.0
+    c2 = cal.balance_step(c1, v1, target, h, S0)
+    assert cal.band_speed(c2, h, S0) + deficit == pytest.approx(target, rel=1e-12)
+    assert math.isnan(cal.balance_step(c1, v1, v1 - 2 * cal.band_speed(c1, h, S0), h, S0))
+
+
+def test_band_constants_are_the_measured_ones():
+    """BAND_ROWS and BAND_DEFICIT are what scripts/friction_balance.py measures
+    from the run tables in docs/ (to the figures written), and the relation
+    recovers the C_rough of reaches it was not fitted on better than E31: the
+    medians of |C / C_run - 1| over the leave-one-out fitting reaches and over
+    the checking reaches are within 5 %, E31's beyond 10 %."""
+    import importlib.util
+    from conftest import ROOT
+    spec = importlib.util.spec_from_file_location("friction_balance", ROOT / "scripts" / "friction_balance.py")
+    fb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fb)
+    kb_mean, kb_std, count = fb.band_rows()
+    assert count >= 5 and round(kb_mean, 2) == cal.BAND_ROWS and kb_std < 0.05
+    fitting = fb.fitting_reaches()
+    coef = fb.fit(fitting, cal.BAND_ROWS)
+    assert coef == pytest.approx(cal.BAND_DEFICIT, rel=1e-3)
+    lo, hi = cal.BAND_FIT_RANGE["d_a"]
+    assert min(r["d_a"] for r in fitting) == pytest.approx(lo, abs=5e-4)
+    assert max(r["d_a"] for r in fitting) == pytest.approx(hi, abs=5e-4)
+    loo = [fb.errors(r, cal.BAND_ROWS, fb.fit([x for x in fitting if x is not r], cal.BAND_ROWS)) for r in fitting]
+    check = [fb.errors(r, cal.BAND_ROWS, coef) for r in fb.checking_reaches()]
+    for errs in (loo, check):
+        assert len(errs) >= 9
+        assert np.median([abs(b) for b, _ in errs]) < 0.05
+        assert np.median([abs(e) for _, e in errs]) > 0.10

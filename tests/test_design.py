@@ -26,7 +26,11 @@ def test_design_prints_the_chain(tmp_path):
     assert value(out, "dx") == pytest.approx(0.05 * h, rel=5e-3)
     assert value(out, "C_alpha D_a / kappa") == pytest.approx(1.0, rel=5e-3)
     c = value(out, "C_rough")
-    assert c == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, value(out, "dx"), 0.01), rel=1e-3)
+    # the calibrated model's band balance, with E31 printed beside it
+    assert c == pytest.approx(cal.c_rough_balance(0.02, h, 0.01, value(out, "dx")), rel=1e-3)
+    e31 = re.search(r"E31 \(the paper's relation, C_e = 1.74\) gives ([-0-9.e+]+)", out)
+    assert e31, out
+    assert float(e31.group(1)) == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, value(out, "dx"), 0.01), rel=1e-3)
     assert "cost    400 m" in out and "cost   1500 m" in out and "h on 1 core" in out
     assert "warnings       none" in out
     sc = load(tmp_path / "s.toml")                        # a valid scene

@@ -1,0 +1,164 @@
+"""The calibrated model's own C_rough relation (mpisph.calibration, "the
+model's own relation"), measured and checked from the run tables in docs/.
+
+    .venv/bin/python scripts/friction_balance.py [--md FILE]
+
+1. k_b, the friction band's rows: the mean of band/m x dx over the reaches of
+   docs/alpha_law.csv that ran the calibrated model at alpha 0.001-0.03
+   (no density filter or re-initialisation, h = 1.5 dx, E17 once per
+   particle; band/m counts the fluid particles within r0 of the bed in the
+   last two snapshots).
+2. Delta = (V - v_b) / v* of each fitting reach, with v_b from the balance
+   g H S0 = k_b C_rough v_b^2 (E7 with E17): the nine Table 1 rows of
+   docs/table1.csv and the dx = 0.05 m reach of docs/alpha_law.csv
+   (D_a 0.042-0.25), then a least-squares line of ln Delta on ln D_a.
+   Each fitting reach is also predicted with the line fitted to the others
+   (leave one out): how well the relation does on a row it has not seen.
+3. Checked on reaches the fit did not use: the ladder rungs of
+   docs/accuracy_cost_reach.csv (dx 0.075 and 0.06 m, the alpha of E30),
+   the other calibrated-model reaches of docs/alpha_law.csv (alpha 0.003,
+   0.03 and the sound-speed pair) and the alpha = 0.001 rows of
+   docs/table2.csv; then, apart, the reaches below that alpha range
+   (alpha 0 and 0.0001), where the relation was not measured.
+
+Each row's error is C_rough from the relation, given the run's own n and H,
+over the C_rough the run used: the error of a first guess for ``mpisph
+calibrate``.  E31 gets the same test (E31 fed the run's n, H and V).
+Plain numpy; runs nothing.
+"""
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mpisph import calibration as cal  # noqa: E402
+
+S0 = 0.01
+DOCS = ROOT / "docs"
+
+
+def rows(name):
+    with open(DOCS / name) as fh:
+        return list(csv.DictReader(fh))
+
+
+def calibrated_model(r):
+    """A docs/alpha_law.csv row that ran the calibrated model (any alpha)."""
+    return (r["effects"] == "-" and float(r["h_over_dx"]) == 1.5 and r["count"] == "particle")
+
+
+def band_rows():
+    """k_b over the calibrated-model reaches at alpha 0.001-0.03: (mean, std, count)."""
+    lo, hi = cal.BAND_FIT_RANGE["alpha"]
+    kb = [float(r["band_per_m"]) * float(r["dx"]) for r in rows("alpha_law.csv")
+          if calibrated_model(r) and lo <= float(r["alpha"]) <= hi]
+    return float(np.mean(kb)), float(np.std(kb)), len(kb)
+
+
+def reach(name, c, dx, depth, v, alpha=0.01):
+    """One reach: C_rough, dx, its depth H, mean velocity V, n (E8), D_a."""
+    return dict(name=name, c=c, dx=dx, H=depth, V=v, n=float(cal.manning_n(depth, v, S0)), d_a=dx / depth,
+                alpha=alpha)
+
+
+def fitting_reaches():
+    out = [reach(f"table1 {r['row']}", float(r["c_rough"]), 0.1, float(r["H_reach"]), float(r["V_sim"]))
+           for r in rows("table1.csv") if not r["error"]]
+    out += [reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]))
+            for r in rows("alpha_law.csv") if r["run"] == "dx05_t1/row_0.004_2"]
+    return out
+
+
+def checking_reaches():
+    out = [reach(f"ladder {r['label']}", 0.004, float(r["dx"]), float(r["H_reach"]), float(r["V_sim"]),
+                 float(r["alpha_used"]))
+           for r in rows("accuracy_cost_reach.csv") if r["kernel"] == "gaussian" and float(r["dx"]) != 0.1]
+    lo, hi = cal.BAND_FIT_RANGE["alpha"]
+    out += [reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]), float(r["alpha"]))
+            for r in rows("alpha_law.csv") if calibrated_model(r) and lo <= float(r["alpha"]) <= hi
+            and not r["run"].startswith(("off_t1", "q5_off_t1", "dx05_t1"))]     # those are Table 1 rows, fitted
+    out += table2_reaches(lambda a: lo <= a <= hi and a not in (0.003, 0.03))  # those two are in alpha_law.csv
+    return out
+
+
+def table2_reaches(keep):
+    return [reach(f"table2 {r['row']}", float(r["c_rough"]), 0.1, float(r["H_reach"]), float(r["V_sim"]),
+                  float(r["alpha"])) for r in rows("table2.csv") if not r["error"] and keep(float(r["alpha"]))]
+
+
+def outside_reaches():
+    """Calibrated-model reaches below the measured alpha range."""
+    return table2_reaches(lambda a: a < cal.BAND_FIT_RANGE["alpha"][0]) + [
+        reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]), float(r["alpha"]))
+        for r in rows("alpha_law.csv") if calibrated_model(r) and r["run"] == "dx05/row_0_0.004_2"]
+
+
+def deficit(r, k_b):
+    """Delta of a reach from the balance."""
+    v_b = cal.band_speed(r["c"], r["H"], S0, k_b)
+    return (r["V"] - v_b) / float(cal.shear_velocity(r["H"], S0))
+
+
+def fit(reaches, k_b):
+    """(c, p) of Delta = c D_a^-p, least squares on the logarithms."""
+    ln_da = np.log([r["d_a"] for r in reaches])
+    ln_d = np.log([deficit(r, k_b) for r in reaches])
+    slope, icpt = np.polyfit(ln_da, ln_d, 1)
+    return float(math.exp(icpt)), float(-slope)
+
+
+def errors(r, k_b, coef):
+    """(relation, E31) first-guess errors on one reach."""
+    c_bal = cal.c_rough_balance(r["n"], r["H"], S0, r["dx"], velocity=r["V"], k_b=k_b, coef=coef)
+    c_e31 = cal.c_rough_for_n(r["n"], r["H"], S0, r["dx"], r["alpha"], velocity=r["V"])
+    return c_bal / r["c"] - 1, c_e31 / r["c"] - 1
+
+
+def table(reaches, k_b, coef_for):
+    lines = ["| reach | D_a | alpha | Delta | relation | E31 |", "|---|---|---|---|---|---|"]
+    e_bal, e_e31 = [], []
+    for r in reaches:
+        b, e = errors(r, k_b, coef_for(r))
+        e_bal.append(abs(b))
+        e_e31.append(abs(e))
+        lines.append(f"| {r['name']} | {r['d_a']:.3f} | {r['alpha']:g} | {deficit(r, k_b):.2f} | {b:+.1%} | {e:+.1%} |")
+    lines.append(f"| **median, worst** | | | | **{np.median(e_bal):.1%}, {max(e_bal):.1%}** | "
+                 f"{np.median(e_e31):.1%}, {max(e_e31):.1%} |")
+    return lines
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--md", help="write the tables (markdown) here too")
+    args = ap.parse_args(argv)
+    kb_mean, kb_std, kb_n = band_rows()
+    k_b = round(kb_mean, 2)
+    fitting = fitting_reaches()
+    coef = fit(fitting, k_b)
+    lines = [f"k_b = {kb_mean:.4f} +- {kb_std:.4f} over {kb_n} reaches; used: {k_b:g} "
+             f"(mpisph.calibration.BAND_ROWS = {cal.BAND_ROWS:g})",
+             f"Delta = {coef[0]:.4f} D_a^-{coef[1]:.4f} (mpisph.calibration.BAND_DEFICIT = {cal.BAND_DEFICIT})", "",
+             "Fitting reaches, each predicted by the line through the others (leave one out):", ""]
+
+    def left_out(r):
+        return fit([x for x in fitting if x is not r], k_b)
+    lines += table(fitting, k_b, left_out)
+    lines += ["", "Reaches not used in the fit (relation with the constants above):", ""]
+    lines += table(checking_reaches(), k_b, lambda r: coef)
+    lines += ["", f"Below the alpha range measured ({cal.BAND_FIT_RANGE['alpha'][0]:g}), for what it is worth:", ""]
+    lines += table(outside_reaches(), k_b, lambda r: coef)
+    text = "\n".join(lines)
+    print(text)
+    if args.md:
+        Path(args.md).write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
