@@ -24,6 +24,8 @@ model's own relation"), measured and checked from the run tables in docs/.
 Each row's error is C_rough from the relation, given the run's own n and H,
 over the C_rough the run used: the error of a first guess for ``mpisph
 calibrate``.  E31 gets the same test (E31 fed the run's n, H and V).
+Last, both fed the paper's own n and H of each Table 1 row, against the
+row's C_rough (the test docs/calibrate.md gives E31 alone).
 Plain numpy; runs nothing.
 """
 import argparse
@@ -133,6 +135,23 @@ def table(reaches, k_b, coef_for):
     return lines
 
 
+def paper_table(k_b, coef):
+    """The relation and E31 fed each Table 1 row's own n and H (the paper's
+    flow, not mpisph's), against the row's C_rough."""
+    lines = ["| row | D_a | relation | E31 |", "|---|---|---|---|"]
+    e_bal, e_e31 = [], []
+    for r in rows("table1.csv"):
+        c, h, n, v = (float(r[k]) for k in ("c_rough", "H_paper", "n_paper", "V_paper"))
+        b = cal.c_rough_balance(n, h, S0, 0.1, velocity=v, k_b=k_b, coef=coef) / c - 1
+        e = cal.c_rough_for_n(n, h, S0, 0.1, 0.01, velocity=v) / c - 1
+        e_bal.append(abs(b))
+        e_e31.append(abs(e))
+        lines.append(f"| {r['row']} | {0.1 / h:.3f} | {b:+.1%} | {e:+.1%} |")
+    lines.append(f"| **median, worst** | | **{np.median(e_bal):.1%}, {max(e_bal):.1%}** | "
+                 f"{np.median(e_e31):.1%}, {max(e_e31):.1%} |")
+    return lines
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--md", help="write the tables (markdown) here too")
@@ -153,6 +172,8 @@ def main(argv=None):
     lines += table(checking_reaches(), k_b, lambda r: coef)
     lines += ["", f"Below the alpha range measured ({cal.BAND_FIT_RANGE['alpha'][0]:g}), for what it is worth:", ""]
     lines += table(outside_reaches(), k_b, lambda r: coef)
+    lines += ["", "The paper's own rows (its n and H, V = q / H) against its C_rough, the rows of docs/table1.csv:", ""]
+    lines += paper_table(k_b, coef)
     text = "\n".join(lines)
     print(text)
     if args.md:
