@@ -151,17 +151,53 @@ def test_balance_step_keeps_the_deficit():
     assert math.isnan(cal.balance_step(c1, v1, v1 - 2 * cal.band_speed(c1, h, S0), h, S0))
 
 
+def friction_balance():
+    """scripts/friction_balance.py as a module."""
+    import importlib.util
+    from conftest import ROOT
+    spec = importlib.util.spec_from_file_location("friction_balance", ROOT / "scripts" / "friction_balance.py")
+    fb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fb)
+    return fb
+
+
+def test_band_of_a_run_by_hand(tmp_path):
+    """friction_balance.py --band on a made-up snapshot: 6 rows of 80 columns
+    over 8 m at dx = 0.1 (the lowest at y = 0.05, in the band y < r0), half a
+    row more at y = 0.09, the band at 2 m/s and the rest at 3 m/s."""
+    import json
+    import h5py
+    dx, length, c = 0.1, 8.0, 0.004
+    cols = np.arange(80) * dx + 0.05
+    x = np.concatenate([np.tile(cols, 6), cols[::2]])
+    y = np.concatenate([np.repeat(0.05 + dx * np.arange(6), 80), np.full(40, 0.09)])
+    vx = np.where(y < dx, 2.0, 3.0)
+    g, s0 = 9.81, 0.01
+    scene = {"particles": {"dx_m": dx}, "walls": {"c_rough": c, "r0_over_dx": 1.0},
+             "physics": {"gravity_m_s2": [g * math.sin(math.atan(s0)), -g * math.cos(math.atan(s0))]}}
+    with h5py.File(tmp_path / "profiles.h5", "w") as h:
+        h.attrs["scene_json"] = json.dumps(scene)
+    with h5py.File(tmp_path / "snapshots.h5", "w") as h:
+        p = h.create_group("snap_00000")
+        p.attrs["time_s"] = 1.0
+        for k, v in (("x", x), ("y", y), ("vx", vx), ("vy", np.zeros_like(x))):
+            p[k] = v
+    ((t, depth, v, k_b, v_b, deficit, balance, d_a),) = friction_balance().band_of_run(tmp_path, 0.0, length)
+    assert depth == pytest.approx(520 * dx * dx / length, rel=1e-12)          # 0.65 m
+    assert k_b == pytest.approx(1.5, rel=1e-12) and v_b == pytest.approx(2.0, rel=1e-12)
+    assert v == pytest.approx((120 * 2.0 + 400 * 3.0) / 520, rel=1e-12)
+    assert deficit == pytest.approx((v - 2.0) / math.sqrt(g * depth * s0), rel=1e-9)
+    assert balance == pytest.approx(c * 1.5 * 4.0 / (g * depth * s0), rel=1e-9)
+    assert d_a == pytest.approx(dx / depth, rel=1e-12)
+
+
 def test_band_constants_are_the_measured_ones():
     """BAND_ROWS and BAND_DEFICIT are what scripts/friction_balance.py measures
     from the run tables in docs/ (to the figures written), and the relation
     recovers the C_rough of reaches it was not fitted on better than E31: the
     medians of |C / C_run - 1| over the leave-one-out fitting reaches and over
     the checking reaches are within 5 %, E31's beyond 10 %."""
-    import importlib.util
-    from conftest import ROOT
-    spec = importlib.util.spec_from_file_location("friction_balance", ROOT / "scripts" / "friction_balance.py")
-    fb = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fb)
+    fb = friction_balance()
     kb_mean, kb_std, count = fb.band_rows()
     assert count >= 5 and round(kb_mean, 2) == cal.BAND_ROWS and kb_std < 0.05
     fitting = fb.fitting_reaches()
