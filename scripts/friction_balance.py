@@ -131,34 +131,31 @@ def errors(r, k_b, coef):
     return c_bal / r["c"] - 1, c_e31 / r["c"] - 1
 
 
-def table(reaches, k_b, coef_for):
+def table(reaches, k_b, coef_for, deficits=True):
+    """Markdown lines: per reach its D_a, alpha, Delta (``deficits``) and the
+    two first-guess errors, then their medians and worst."""
     lines = ["| reach | D_a | alpha | Delta | relation | E31 |", "|---|---|---|---|---|---|"]
     e_bal, e_e31 = [], []
     for r in reaches:
         b, e = errors(r, k_b, coef_for(r))
         e_bal.append(abs(b))
         e_e31.append(abs(e))
-        lines.append(f"| {r['name']} | {r['d_a']:.3f} | {r['alpha']:g} | {deficit(r, k_b):.2f} | {b:+.1%} | {e:+.1%} |")
+        d = f"{deficit(r, k_b):.2f}" if deficits else "–"
+        lines.append(f"| {r['name']} | {r['d_a']:.3f} | {r['alpha']:g} | {d} | {b:+.1%} | {e:+.1%} |")
     lines.append(f"| **median, worst** | | | | **{np.median(e_bal):.1%}, {max(e_bal):.1%}** | "
                  f"{np.median(e_e31):.1%}, {max(e_e31):.1%} |")
     return lines
 
 
-def paper_table(k_b, coef):
-    """The relation and E31 fed each Table 1 row's own n and H (the paper's
-    flow, not mpisph's), against the row's C_rough."""
-    lines = ["| row | D_a | relation | E31 |", "|---|---|---|---|"]
-    e_bal, e_e31 = [], []
+def paper_reaches():
+    """Each Table 1 row of docs/table1.csv as the paper ran it: its H, V = q / H
+    and its own n (from its measured velocity, METHOD.md section 7)."""
+    out = []
     for r in rows("table1.csv"):
-        c, h, n, v = (float(r[k]) for k in ("c_rough", "H_paper", "n_paper", "V_paper"))
-        b = cal.c_rough_balance(n, h, S0, 0.1, velocity=v, k_b=k_b, coef=coef) / c - 1
-        e = cal.c_rough_for_n(n, h, S0, 0.1, 0.01, velocity=v) / c - 1
-        e_bal.append(abs(b))
-        e_e31.append(abs(e))
-        lines.append(f"| {r['row']} | {0.1 / h:.3f} | {b:+.1%} | {e:+.1%} |")
-    lines.append(f"| **median, worst** | | **{np.median(e_bal):.1%}, {max(e_bal):.1%}** | "
-                 f"{np.median(e_e31):.1%}, {max(e_e31):.1%} |")
-    return lines
+        x = reach(f"paper {r['row']}", float(r["c_rough"]), 0.1, float(r["H_paper"]), float(r["V_paper"]))
+        x["n"] = float(r["n_paper"])
+        out.append(x)
+    return out
 
 
 def band_of_run(folder, x0, x1, last=3):
@@ -221,7 +218,7 @@ def main(argv=None):
     lines += ["", f"Below the alpha range measured ({cal.BAND_FIT_RANGE['alpha'][0]:g}), for what it is worth:", ""]
     lines += table(outside_reaches(), k_b, lambda r: coef)
     lines += ["", "The paper's own rows (its n and H, V = q / H) against its C_rough, the rows of docs/table1.csv:", ""]
-    lines += paper_table(k_b, coef)
+    lines += table(paper_reaches(), k_b, lambda r: coef, deficits=False)
     text = "\n".join(lines)
     print(text)
     if args.md:
