@@ -17,6 +17,7 @@ and ``mpisph calibrate``).  Plain h5py and numpy.
 import json
 import math
 import warnings
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -163,6 +164,43 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
                               nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
                               u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
         break
+    return out
+
+
+def band(folder, x0, x1, last=2):
+    """The friction band of a run's last ``last`` snapshots over x0 <= x < x1
+    (a straight bed at y = 0): per snapshot a dict of the area of water per
+    metre (depth), the mean velocity, k_b (fluid particles within r0 of the
+    bed x dx^2 / r0), the band's r.m.s. speed v_b, its deficit
+    (V - v_b) / v*, D_a, and the balance C_rough k_b <v_b^2> / (g H S0),
+    which is 1 in steady uniform flow (E7 with E17; mpisph.calibration)."""
+    folder = Path(folder)
+    try:
+        with h5py.File(folder / "profiles.h5", "r") as h:
+            sc = json.loads(h.attrs["scene_json"])
+        s0, g = slope_and_g(sc)
+        dx = sc["particles"]["dx_m"]
+        r0, c = sc["walls"].get("r0_over_dx", 1.0) * dx, sc["walls"]["c_rough"]
+        out = []
+        with h5py.File(folder / "snapshots.h5", "r") as h:
+            for name in sorted(k for k in h if k.startswith("snap_"))[-last:]:
+                p = h[name]
+                x, y, vx, vy = (p[k][:] for k in ("x", "y", "vx", "vy"))
+                water = (x >= x0) & (x < x1) & (y >= 0)
+                inside = water & (y < r0)
+                if not inside.any():
+                    raise AnalysisError(f"{folder}: no fluid particle within r0 of the bed at {x0:g} <= x < {x1:g} m")
+                depth = water.sum() * dx * dx / (x1 - x0)
+                v, v_b2 = float(vx[water].mean()), float(np.mean(vx[inside] ** 2 + vy[inside] ** 2))
+                k_b = inside.sum() * dx * dx / (r0 * (x1 - x0))
+                us = float(cal.shear_velocity(depth, s0, g))
+                out.append(dict(time=float(p.attrs["time_s"]), depth=depth, velocity=v, k_b=k_b,
+                                v_b=math.sqrt(v_b2), deficit=(v - math.sqrt(v_b2)) / us, d_a=dx / depth,
+                                balance=c * k_b * v_b2 / (g * depth * s0), c_rough=c, dx=dx, slope=s0))
+    except (OSError, KeyError, ValueError) as exc:
+        raise AnalysisError(f"{folder} holds no readable profiles.h5 and snapshots.h5 ({exc})") from None
+    if not out:
+        raise AnalysisError(f"{folder}/snapshots.h5 holds no snapshots")
     return out
 
 

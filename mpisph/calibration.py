@@ -197,13 +197,19 @@ def band_speed(c_rough, depth, slope, k_b=BAND_ROWS, g=G):
     return np.sqrt(g * depth * slope / (k_b * c_rough))
 
 
-def c_rough_balance(n, depth, slope, dx, velocity=None, k_b=BAND_ROWS, coef=BAND_DEFICIT, g=G):
-    """The C_rough that gives Manning n at depth H in the calibrated model:
-    g H S0 / (k_b (V - Delta(D_a) v*)^2), V from E8 unless given.  NaN where
-    the band would not move forwards (V <= Delta v*)."""
+def c_rough_for_band(n, depth, slope, k_b, deficit, velocity=None, g=G):
+    """g H S0 / (k_b (V - deficit v*)^2): the C_rough that gives Manning n at
+    depth H for a band of k_b rows whose deficit is known; V from E8 unless
+    given.  NaN where the band would not move forwards (V <= deficit v*)."""
     v = manning_n(depth, 1.0, slope) / n if velocity is None else velocity
-    v_b = v - band_deficit(dx / depth, coef) * shear_velocity(depth, slope, g)
+    v_b = v - deficit * shear_velocity(depth, slope, g)
     return g * depth * slope / (k_b * v_b * v_b) if v_b > 0 else math.nan
+
+
+def c_rough_balance(n, depth, slope, dx, velocity=None, k_b=BAND_ROWS, coef=BAND_DEFICIT, g=G):
+    """The C_rough that gives Manning n at depth H in the calibrated model's
+    periodic reaches: c_rough_for_band with k_b and Delta(D_a) as measured."""
+    return c_rough_for_band(n, depth, slope, k_b, band_deficit(dx / depth, coef), velocity, g)
 
 
 def balance_step(c_rough, velocity, target_velocity, depth, slope, k_b=BAND_ROWS, g=G):

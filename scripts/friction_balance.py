@@ -5,10 +5,10 @@ model's own relation"), measured and checked from the run tables in docs/.
     .venv/bin/python scripts/friction_balance.py --band RUN_DIR:X0:X1 [...] [--last 3]
 
 --band reads a run's snapshots instead (any run over a straight bed at
-y = 0, a channel too) and prints, per snapshot of the last ``--last``, over
-X0 <= x < X1: the area of water per metre H, the mean velocity V, k_b, the
-band's r.m.s. speed v_b, Delta, and the balance C_rough k_b <v_b^2> / (g H S0),
-which is 1 in steady uniform flow.
+y = 0, a channel too; mpisph.analysis.band) and prints, per snapshot of the
+last ``--last``, over X0 <= x < X1: the area of water per metre H, the mean
+velocity V, k_b, the band's r.m.s. speed v_b, Delta, and the balance
+C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
 
 1. k_b, the friction band's rows: the mean of band/m x dx over the reaches of
    docs/alpha_law.csv that ran the calibrated model at alpha 0.001-0.03
@@ -37,18 +37,17 @@ Plain numpy; runs nothing.
 """
 import argparse
 import csv
-import json
 import math
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402
+from mpisph.analysis import band  # noqa: E402
 
 S0 = 0.01
 DOCS = ROOT / "docs"
@@ -158,38 +157,13 @@ def paper_reaches():
     return out
 
 
-def band_of_run(folder, x0, x1, last=3):
-    """(time, H, V, k_b, v_b, Delta, balance, D_a) per snapshot of the last ``last``."""
-    with h5py.File(Path(folder) / "profiles.h5", "r") as h:
-        sc = json.loads(h.attrs["scene_json"])
-    dx = sc["particles"]["dx_m"]
-    r0 = sc["walls"].get("r0_over_dx", 1.0) * dx
-    c = sc["walls"]["c_rough"]
-    gx, gy = sc["physics"]["gravity_m_s2"]
-    g, s0 = math.hypot(gx, gy), gx / -gy
-    out = []
-    with h5py.File(Path(folder) / "snapshots.h5", "r") as h:
-        for name in sorted(k for k in h if k.startswith("snap_"))[-last:]:
-            p = h[name]
-            x, y, vx, vy = (p[k][:] for k in ("x", "y", "vx", "vy"))
-            water = (x >= x0) & (x < x1) & (y >= 0)
-            band = water & (y < r0)
-            depth = water.sum() * dx * dx / (x1 - x0)
-            v, v_b2 = float(vx[water].mean()), float(np.mean(vx[band] ** 2 + vy[band] ** 2))
-            k_b = band.sum() * dx * dx / (r0 * (x1 - x0))
-            us = math.sqrt(g * depth * s0)
-            out.append((float(p.attrs["time_s"]), depth, v, k_b, math.sqrt(v_b2), (v - math.sqrt(v_b2)) / us,
-                        c * k_b * v_b2 / (g * depth * s0), dx / depth))
-    return out
-
-
 def print_bands(specs, last):
     for spec in specs:
         folder, x0, x1 = spec.rsplit(":", 2)
         print(f"{folder}, {x0} <= x < {x1} m:")
-        for t, depth, v, k_b, v_b, d, bal, d_a in band_of_run(folder, float(x0), float(x1), last):
-            print(f"  t {t:7.1f} s  H {depth:.4f} m  V {v:.3f} m/s  D_a {d_a:.3f}  k_b {k_b:.3f}  "
-                  f"v_b {v_b:.3f} m/s  Delta {d:.2f}  balance {bal:.3f}")
+        for b in band(folder, float(x0), float(x1), last):
+            print(f"  t {b['time']:7.1f} s  H {b['depth']:.4f} m  V {b['velocity']:.3f} m/s  D_a {b['d_a']:.3f}  "
+                  f"k_b {b['k_b']:.3f}  v_b {b['v_b']:.3f} m/s  Delta {b['deficit']:.2f}  balance {b['balance']:.3f}")
 
 
 def main(argv=None):

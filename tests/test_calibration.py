@@ -161,34 +161,44 @@ def friction_balance():
     return fb
 
 
-def test_band_of_a_run_by_hand(tmp_path):
-    """friction_balance.py --band on a made-up snapshot: 6 rows of 80 columns
-    over 8 m at dx = 0.1 (the lowest at y = 0.05, in the band y < r0), half a
-    row more at y = 0.09, the band at 2 m/s and the rest at 3 m/s."""
+BAND_RUN = dict(dx=0.1, length=8.0, c=0.004, g=9.81, s0=0.01)
+
+
+def write_band_run(folder):
+    """A made-up run: one snapshot of 6 rows of 80 columns over 8 m at
+    dx = 0.1 (the lowest at y = 0.05, in the band y < r0), half a row more
+    at y = 0.09, the band at 2 m/s and the rest at 3 m/s."""
     import json
     import h5py
-    dx, length, c = 0.1, 8.0, 0.004
+    dx, g, s0 = BAND_RUN["dx"], BAND_RUN["g"], BAND_RUN["s0"]
     cols = np.arange(80) * dx + 0.05
     x = np.concatenate([np.tile(cols, 6), cols[::2]])
     y = np.concatenate([np.repeat(0.05 + dx * np.arange(6), 80), np.full(40, 0.09)])
     vx = np.where(y < dx, 2.0, 3.0)
-    g, s0 = 9.81, 0.01
-    scene = {"particles": {"dx_m": dx}, "walls": {"c_rough": c, "r0_over_dx": 1.0},
+    scene = {"particles": {"dx_m": dx}, "walls": {"c_rough": BAND_RUN["c"], "r0_over_dx": 1.0},
              "physics": {"gravity_m_s2": [g * math.sin(math.atan(s0)), -g * math.cos(math.atan(s0))]}}
-    with h5py.File(tmp_path / "profiles.h5", "w") as h:
+    with h5py.File(folder / "profiles.h5", "w") as h:
         h.attrs["scene_json"] = json.dumps(scene)
-    with h5py.File(tmp_path / "snapshots.h5", "w") as h:
+    with h5py.File(folder / "snapshots.h5", "w") as h:
         p = h.create_group("snap_00000")
         p.attrs["time_s"] = 1.0
         for k, v in (("x", x), ("y", y), ("vx", vx), ("vy", np.zeros_like(x))):
             p[k] = v
-    ((t, depth, v, k_b, v_b, deficit, balance, d_a),) = friction_balance().band_of_run(tmp_path, 0.0, length)
-    assert depth == pytest.approx(520 * dx * dx / length, rel=1e-12)          # 0.65 m
-    assert k_b == pytest.approx(1.5, rel=1e-12) and v_b == pytest.approx(2.0, rel=1e-12)
-    assert v == pytest.approx((120 * 2.0 + 400 * 3.0) / 520, rel=1e-12)
-    assert deficit == pytest.approx((v - 2.0) / math.sqrt(g * depth * s0), rel=1e-9)
-    assert balance == pytest.approx(c * 1.5 * 4.0 / (g * depth * s0), rel=1e-9)
-    assert d_a == pytest.approx(dx / depth, rel=1e-12)
+
+
+def test_band_of_a_run_by_hand(tmp_path):
+    """mpisph.analysis.band (friction_balance.py --band) on the made-up run."""
+    from mpisph.analysis import band
+    write_band_run(tmp_path)
+    dx, g, s0, c = BAND_RUN["dx"], BAND_RUN["g"], BAND_RUN["s0"], BAND_RUN["c"]
+    (b,) = band(tmp_path, 0.0, BAND_RUN["length"])
+    depth = b["depth"]
+    assert depth == pytest.approx(520 * dx * dx / BAND_RUN["length"], rel=1e-12)          # 0.65 m
+    assert b["k_b"] == pytest.approx(1.5, rel=1e-12) and b["v_b"] == pytest.approx(2.0, rel=1e-12)
+    assert b["velocity"] == pytest.approx((120 * 2.0 + 400 * 3.0) / 520, rel=1e-12)
+    assert b["deficit"] == pytest.approx((b["velocity"] - 2.0) / math.sqrt(g * depth * s0), rel=1e-9)
+    assert b["balance"] == pytest.approx(c * 1.5 * 4.0 / (g * depth * s0), rel=1e-9)
+    assert b["d_a"] == pytest.approx(dx / depth, rel=1e-12)
 
 
 def test_band_constants_are_the_measured_ones():
