@@ -88,7 +88,8 @@ def report(d, lengths=(400.0, 1500.0)):
         f"friction wall  C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
         f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}",
         "channels       C_rough gives n on periodic reaches started from a lattice; the fed channels "
-        "run so far settled 8-16 % smoother in n on three rows (docs/developing_channel.md)",
+        "run so far settled 8-16 % smoother in n on three rows, and one row needed 2.1-2.6 x C_rough "
+        "in a channel (docs/developing_channel.md)",
     ]
     c0 = cost(d, lengths[0])
     lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")
