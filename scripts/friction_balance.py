@@ -123,6 +123,11 @@ def fit(reaches, k_b):
     return float(math.exp(icpt)), float(-slope)
 
 
+def left_out(reaches, k_b):
+    """coef_for of a leave-one-out table: each reach gets the line fitted to the others."""
+    return lambda r: fit([x for x in reaches if x is not r], k_b)
+
+
 def errors(r, k_b, coef):
     """(relation, E31) first-guess errors on one reach."""
     c_bal = cal.c_rough_balance(r["n"], r["H"], S0, r["dx"], velocity=r["V"], k_b=k_b, coef=coef)
@@ -183,10 +188,7 @@ def main(argv=None):
              f"(mpisph.calibration.BAND_ROWS = {cal.BAND_ROWS:g})",
              f"Delta = {coef[0]:.4f} D_a^-{coef[1]:.4f} (mpisph.calibration.BAND_DEFICIT = {cal.BAND_DEFICIT})", "",
              "Fitting reaches, each predicted by the line through the others (leave one out):", ""]
-
-    def left_out(r):
-        return fit([x for x in fitting if x is not r], k_b)
-    lines += table(fitting, k_b, left_out)
+    lines += table(fitting, k_b, left_out(fitting, k_b))
     lines += ["", "Reaches not used in the fit (relation with the constants above):", ""]
     lines += table(checking_reaches(), k_b, lambda r: coef)
     lines += ["", f"Below the alpha range measured ({cal.BAND_FIT_RANGE['alpha'][0]:g}), for what it is worth:", ""]

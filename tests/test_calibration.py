@@ -216,7 +216,8 @@ def test_band_constants_are_the_measured_ones():
     lo, hi = cal.BAND_FIT_RANGE["d_a"]
     assert min(r["d_a"] for r in fitting) == pytest.approx(lo, abs=5e-4)
     assert max(r["d_a"] for r in fitting) == pytest.approx(hi, abs=5e-4)
-    loo = [fb.errors(r, cal.BAND_ROWS, fb.fit([x for x in fitting if x is not r], cal.BAND_ROWS)) for r in fitting]
+    coef_for = fb.left_out(fitting, cal.BAND_ROWS)
+    loo = [fb.errors(r, cal.BAND_ROWS, coef_for(r)) for r in fitting]
     check = [fb.errors(r, cal.BAND_ROWS, coef) for r in fb.checking_reaches()]
     for errs in (loo, check):
         assert len(errs) >= 9
