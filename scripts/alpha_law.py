@@ -157,7 +157,7 @@ COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), 
            ("count", "{}"), ("c_s", "{:.3g}"), ("alpha_cs_h", "{:.3g}"), ("H", "{:.3f}"), ("V", "{:.3f}"),
            ("n", "{:.5f}"), ("n_paper", "{:.5f}"), ("n_error", "{:+.1%}"), ("a_station", "{:.2f}"),
            ("a_paper", "{:.2f}"), ("a_station_no_band", "{:.2f}"), ("a_reach", "{:.2f}"), ("u_prime", "{:.3f}"),
-           ("band_per_m", "{:.1f}"), ("layers", "{}")]
+           ("band_per_m", "{:.1f}"), ("layers", "{}"), ("c_rough", "{:g}")]
 
 
 def paper_points(c_rough, q, s0=0.01):

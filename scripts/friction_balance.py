@@ -63,11 +63,19 @@ def calibrated_model(r):
     return (r["effects"] == "-" and float(r["h_over_dx"]) == 1.5 and r["count"] == "particle")
 
 
+# The reaches the two constants were measured on (2026-12-17), named so that
+# rows added to docs/ later check the relation instead of moving it.
+KB_RUNS = ("cs20/row_0.004_2", "cs5/row_0.004_2", "dx05_t1/row_0.004_2", "off/row_0.003_0.004_2",
+           "off/row_0.03_0.004_2", "off_t1/row_0.004_2", "q5_off/row_0.003_0.004_5", "q5_off/row_0.03_0.004_5",
+           "q5_off_t1/row_0.004_5")
+FIT_TABLE1_ROWS = ("0.003_1", "0.006_1", "0.001_2", "0.002_2", "0.004_2", "0.0005_5", "0.004_5", "0.008_5",
+                   "0.008_20")
+TABLE1_RUNS = ("off_t1", "q5_off_t1", "dx05_t1", "q20_off_t1")   # alpha_law.csv folders of Table 1 rows
+
+
 def band_rows():
-    """k_b over the calibrated-model reaches at alpha 0.001-0.03: (mean, std, count)."""
-    lo, hi = cal.BAND_FIT_RANGE["alpha"]
-    kb = [float(r["band_per_m"]) * float(r["dx"]) for r in rows("alpha_law.csv")
-          if calibrated_model(r) and lo <= float(r["alpha"]) <= hi]
+    """k_b over the calibrated-model reaches KB_RUNS (alpha 0.003-0.03): (mean, std, count)."""
+    kb = [float(r["band_per_m"]) * float(r["dx"]) for r in rows("alpha_law.csv") if r["run"] in KB_RUNS]
     return float(np.mean(kb)), float(np.std(kb)), len(kb)
 
 
@@ -78,21 +86,27 @@ def reach(name, c, dx, depth, v, alpha=0.01):
 
 
 def fitting_reaches():
-    out = [reach(f"table1 {r['row']}", float(r["c_rough"]), 0.1, float(r["H_reach"]), float(r["V_sim"]))
-           for r in rows("table1.csv") if not r["error"]]
-    out += [reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]))
+    out = table1_reaches(lambda tag: tag in FIT_TABLE1_ROWS)
+    out += [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]))
             for r in rows("alpha_law.csv") if r["run"] == "dx05_t1/row_0.004_2"]
     return out
 
 
+def table1_reaches(keep):
+    return [reach(f"table1 {r['row']}", float(r["c_rough"]), 0.1, float(r["H_reach"]), float(r["V_sim"]))
+            for r in rows("table1.csv") if not r["error"] and keep(r["row"])]
+
+
 def checking_reaches():
-    out = [reach(f"ladder {r['label']}", 0.004, float(r["dx"]), float(r["H_reach"]), float(r["V_sim"]),
+    out = table1_reaches(lambda tag: tag not in FIT_TABLE1_ROWS)
+    out += [reach(f"ladder {r['label']}", 0.004, float(r["dx"]), float(r["H_reach"]), float(r["V_sim"]),
                  float(r["alpha_used"]))
            for r in rows("accuracy_cost_reach.csv") if r["kernel"] == "gaussian" and float(r["dx"]) != 0.1]
     lo, hi = cal.BAND_FIT_RANGE["alpha"]
-    out += [reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]), float(r["alpha"]))
+    out += [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]),
+                  float(r["alpha"]))
             for r in rows("alpha_law.csv") if calibrated_model(r) and lo <= float(r["alpha"]) <= hi
-            and not r["run"].startswith(("off_t1", "q5_off_t1", "dx05_t1"))]     # those are Table 1 rows, fitted
+            and not r["run"].startswith(TABLE1_RUNS)]                  # those are in table1.csv
     out += table2_reaches(lambda a: lo <= a <= hi and a not in (0.003, 0.03))  # those two are in alpha_law.csv
     return out
 
@@ -105,8 +119,10 @@ def table2_reaches(keep):
 def outside_reaches():
     """Calibrated-model reaches below the measured alpha range."""
     return table2_reaches(lambda a: a < cal.BAND_FIT_RANGE["alpha"][0]) + [
-        reach(f"alpha_law {r['run']}", 0.004, float(r["dx"]), float(r["H"]), float(r["V"]), float(r["alpha"]))
-        for r in rows("alpha_law.csv") if calibrated_model(r) and r["run"] == "dx05/row_0_0.004_2"]
+        reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]),
+              float(r["alpha"]))
+        for r in rows("alpha_law.csv") if calibrated_model(r) and r["run"] in ("dx05/row_0_0.004_2",
+                                                                              "q20_off/row_0_0.002_20")]
 
 
 def deficit(r, k_b):

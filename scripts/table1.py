@@ -147,8 +147,26 @@ def main(argv=None):
     return 0
 
 
-def write_outputs(results, a):
+def summarise(results):
+    """One line: n error first (the figure the comparison is about), then H, then a/v* against the paper's."""
     import numpy as np
+    done = [r for r in results if "n_err" in r]
+    if not done:
+        return f"{len(results)} rows, none analysed"
+    n_err = [abs(r["n_err"]) for r in done]
+    h_err = [abs(r["H_err"]) for r in done]
+    ratio = [r["a_over_u_star"] / r["a_over_u_star_paper"] for r in done
+             if np.isfinite(r["a_over_u_star"]) and np.isfinite(r["a_over_u_star_paper"])]
+    within = sum(abs(x - 1) <= 0.3 for x in ratio)
+    line = (f"{len(results)} rows, median |n error| {100 * np.median(n_err):.1f} %, worst {100 * max(n_err):.1f} %; "
+            f"median |H error| {100 * np.median(h_err):.1f} %, worst {100 * max(h_err):.1f} %")
+    if ratio:
+        line += (f"; a/v* over the paper's: median {np.median(ratio):.2f}, "
+                 f"range {min(ratio):.2f}-{max(ratio):.2f}, {within} of {len(ratio)} within 30 %")
+    return line
+
+
+def write_outputs(results, a):
     keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim",
             "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
     if a.csv:
@@ -156,9 +174,7 @@ def write_outputs(results, a):
             w = csv.DictWriter(fh, keys, extrasaction="ignore")
             w.writeheader()
             w.writerows(results)
-    errs = [abs(r["H_err"]) for r in results if "H_err" in r]
-    summary = (f"{len(results)} rows, median |H error| {100 * np.median(errs):.1f} %, worst {100 * max(errs):.1f} %"
-               if errs else f"{len(results)} rows, none analysed")
+    summary = summarise(results)
     print(f"[table1] {summary}")
     if a.md:
         lines = ["| C_rough | q (m²/s) | α | D_a | H paper (m) | H reach (m) | H sim (m) | H error | V sim (m/s) | "

@@ -27,3 +27,21 @@ def test_row_0006_q1_within_5_percent(tmp_path):
     # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
     assert abs(float(row["H_err"])) <= 0.05
     assert float(row["n_sim"]) == pytest.approx(float(paper["manning_n"]), rel=0.08)
+
+
+def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
+    """scripts/table1.py's summary line, on three made-up rows worked by hand:
+    |n error| 0.01, 0.03, 0.08 (median 3.0 %, worst 8.0 %), a/v* over the
+    paper's 1.2, 2.0, 0.5 (median 1.20, one within 30 %); a failed row is
+    counted in the rows but not in the medians."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("table1", ROOT / "scripts" / "table1.py")
+    t1 = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(t1)
+    rows = [dict(n_err=0.01, H_err=0.006, a_over_u_star=1.2, a_over_u_star_paper=1.0),
+            dict(n_err=-0.03, H_err=-0.018, a_over_u_star=1.0, a_over_u_star_paper=0.5),
+            dict(n_err=0.08, H_err=0.048, a_over_u_star=0.25, a_over_u_star_paper=0.5),
+            dict(error="not steady")]
+    assert t1.summarise(rows) == ("4 rows, median |n error| 3.0 %, worst 8.0 %; median |H error| 1.8 %, worst 4.8 %; "
+                                  "a/v* over the paper's: median 1.20, range 0.50-2.00, 1 of 3 within 30 %")
+    assert t1.summarise([dict(error="x")]) == "1 rows, none analysed"
