@@ -178,7 +178,7 @@ def c_rough_for_n(n, depth, slope, dx, alpha, r0=None, c_e=C_E, velocity=None, g
 # k_b and Delta(D_a) are properties of the calibrated model (Gaussian,
 # h = 1.5 dx, alpha = 0.01, c_s = 10 x 1.3 V, no regularisation), measured on
 # its periodic reaches, not taken from the paper: scripts/friction_balance.py
-# measures them from docs/alpha_law.csv and docs/table1.csv and checks them on
+# measures them from docs/alpha_law.csv and docs/table1_2026-12-16.csv and checks them on
 # reaches it did not use (docs/calibrate.md).
 BAND_ROWS = 1.75                 # k_b: fluid particles within r0 of the bed, in rows
 BAND_DEFICIT = (0.1370, 1.3335)   # Delta = c D_a^-p: a least-squares fit of ln Delta on ln D_a

@@ -10,21 +10,22 @@ last ``--last``, over X0 <= x < X1: the area of water per metre H, the mean
 velocity V, k_b, the band's r.m.s. speed v_b, Delta, and the balance
 C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
 
-1. k_b, the friction band's rows: the mean of band/m x dx over the reaches of
-   docs/alpha_law.csv that ran the calibrated model at alpha 0.001-0.03
-   (no density filter or re-initialisation, h = 1.5 dx, E17 once per
+1. k_b, the friction band's rows: the mean of band/m x dx over the nine
+   reaches of docs/alpha_law.csv (KB_RUNS) that ran the calibrated model at
+   alpha 0.003-0.03 at q 2 and 5 (no density filter or re-initialisation, h = 1.5 dx, E17 once per
    particle; band/m counts the fluid particles within r0 of the bed in the
    last two snapshots).
 2. Delta = (V - v_b) / v* of each fitting reach, with v_b from the balance
    g H S0 = k_b C_rough v_b^2 (E7 with E17): the nine Table 1 rows of
-   docs/table1.csv and the dx = 0.05 m reach of docs/alpha_law.csv
+   docs/table1_2026-12-16.csv and the dx = 0.05 m reach of docs/alpha_law.csv
    (D_a 0.042-0.25), then a least-squares line of ln Delta on ln D_a.
    Each fitting reach is also predicted with the line fitted to the others
    (leave one out): how well the relation does on a row it has not seen.
-3. Checked on reaches the fit did not use: the ladder rungs of
+3. Checked on reaches the fit did not use: the Table 1 rows of
+   docs/table1.csv run after the fit (q up to 40, D_a down to 0.03), the ladder rungs of
    docs/accuracy_cost_reach.csv (dx 0.075 and 0.06 m, the alpha of E30),
    the other calibrated-model reaches of docs/alpha_law.csv (alpha 0.003,
-   0.03 and the sound-speed pair) and the alpha = 0.001 rows of
+   0.03, the sound-speed pair, q 20 at alpha 0.03) and the alpha = 0.001 rows of
    docs/table2.csv; then, apart, the reaches below that alpha range
    (alpha 0 and 0.0001), where the relation was not measured.
 
@@ -86,15 +87,15 @@ def reach(name, c, dx, depth, v, alpha=0.01):
 
 
 def fitting_reaches():
-    out = table1_reaches(lambda tag: tag in FIT_TABLE1_ROWS)
+    out = table1_reaches(lambda tag: tag in FIT_TABLE1_ROWS, "table1_2026-12-16.csv")
     out += [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]))
             for r in rows("alpha_law.csv") if r["run"] == "dx05_t1/row_0.004_2"]
     return out
 
 
-def table1_reaches(keep):
+def table1_reaches(keep, name="table1.csv"):
     return [reach(f"table1 {r['row']}", float(r["c_rough"]), 0.1, float(r["H_reach"]), float(r["V_sim"]))
-            for r in rows("table1.csv") if not r["error"] and keep(r["row"])]
+            for r in rows(name) if not r["error"] and keep(r["row"])]
 
 
 def checking_reaches():
