@@ -183,6 +183,10 @@ def c_rough_for_n(n, depth, slope, dx, alpha, r0=None, c_e=C_E, velocity=None, g
 BAND_ROWS = 1.75                 # k_b: fluid particles within r0 of the bed, in rows
 BAND_DEFICIT = (0.1370, 1.3335)   # Delta = c D_a^-p: a least-squares fit of ln Delta on ln D_a
 BAND_FIT_RANGE = {"d_a": (0.042, 0.25), "alpha": (0.001, 0.03)}   # where it was measured and checked
+# Below this D_a the relation missed most of the reaches it was checked on
+# (Table 1 rows run after the fit; docs/calibrate.md): Delta(D_a) rests on one
+# fitting reach there.
+BAND_CHECKED_D_A_MIN = 0.06
 
 
 def band_deficit(d_a, coef=BAND_DEFICIT):

@@ -54,6 +54,9 @@ def warnings(d):
     elif not (lo_a <= d["alpha"] <= hi_a and lo_d * 0.9 <= d["d_a"] <= hi_d * 1.1):
         out.append(f"the band balance was measured at D_a {lo_d:g}-{hi_d:g} and alpha {lo_a:g}-{hi_a:g} "
                    f"(here D_a {d['d_a']:.3g}, alpha {d['alpha']:.3g}): check C_rough with `mpisph calibrate`")
+    elif d["d_a"] < cal.BAND_CHECKED_D_A_MIN:
+        out.append(f"D_a = {d['d_a']:.3g}: below D_a {cal.BAND_CHECKED_D_A_MIN:g} the band balance missed most "
+                   f"of the reaches it was checked on (docs/calibrate.md); check C_rough with `mpisph calibrate`")
     lo, hi = SIMILARITY_OK
     s = d["similarity"]
     if not lo <= s <= hi:

@@ -32,7 +32,10 @@ def test_design_prints_the_chain(tmp_path):
     assert e31, out
     assert float(e31.group(1)) == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, value(out, "dx"), 0.01), rel=1e-3)
     assert "cost    400 m" in out and "cost   1500 m" in out and "h on 1 core" in out
-    assert "warnings       none" in out
+    # E30's D_a 0.05 lies below the range where the band balance passed its checks: the one warning
+    assert [ln for ln in out.splitlines() if ln.startswith("warning")] == [
+        "warning        D_a = 0.0501: below D_a 0.06 the band balance missed most of the reaches it was "
+        "checked on (docs/calibrate.md); check C_rough with `mpisph calibrate`"]
     sc = load(tmp_path / "s.toml")                        # a valid scene
     assert sc.domain.periodic_x and "friction" in sc.effects
     assert sc.walls.c_rough == pytest.approx(c, rel=1e-3)
@@ -61,6 +64,17 @@ def test_design_warns_outside_the_calibration():
     assert "E12 gives k_s" in r.stdout                    # k_s = 3e-6 m: E31 unreliable
     r = cli(["design", "--discharge", 1, "--manning", 0.06, "--slope", 0.001, "--dx", 0.1, "--alpha", 0.01])
     assert "subcritical" in r.stdout
+
+
+def test_design_warns_where_the_band_balance_failed_its_checks():
+    # Table 1 row C_rough 0.002, q 20 (n 0.0148, H 1.91 m): D_a 0.052, inside the fitted range but
+    # below the checked one; the row q 2 of the same C_rough (D_a 0.2) gets no such warning
+    deep = cli(["design", "--discharge", 20, "--manning", 0.0148, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    shallow = cli(["design", "--discharge", 2, "--manning", 0.01547, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    assert deep.returncode == 0 == shallow.returncode, deep.stderr + shallow.stderr
+    assert cal.BAND_FIT_RANGE["d_a"][0] < 0.1 / 1.909 < cal.BAND_CHECKED_D_A_MIN
+    assert "below D_a 0.06 the band balance missed" in deep.stdout
+    assert "band balance missed" not in shallow.stdout and "band balance was measured" not in shallow.stdout
 
 
 @pytest.mark.parametrize("args,msg", [
