@@ -12,8 +12,8 @@ C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
 
 1. k_b, the friction band's rows: the mean of band/m x dx over the nine
    reaches of docs/alpha_law.csv (KB_RUNS) that ran the calibrated model at
-   alpha 0.003-0.03 at q 2 and 5 (no density filter or re-initialisation, h = 1.5 dx, E17 once per
-   particle; band/m counts the fluid particles within r0 of the bed in the
+   alpha 0.003-0.03 at q 2 and 5 (no density filter or re-initialisation,
+   h = 1.5 dx, E17 once per particle; band/m counts the fluid particles within r0 of the bed in the
    last two snapshots).
 2. Delta = (V - v_b) / v* of each fitting reach, with v_b from the balance
    g H S0 = k_b C_rough v_b^2 (E7 with E17): the nine Table 1 rows of
@@ -22,7 +22,8 @@ C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
    Each fitting reach is also predicted with the line fitted to the others
    (leave one out): how well the relation does on a row it has not seen.
 3. Checked on reaches the fit did not use: the Table 1 rows of
-   docs/table1.csv run after the fit (q up to 40, D_a down to 0.03), the ladder rungs of
+   docs/table1.csv run after the fit (q up to 40, D_a down to 0.03), the
+   ladder rungs of
    docs/accuracy_cost_reach.csv (dx 0.075 and 0.06 m, the alpha of E30),
    the other calibrated-model reaches of docs/alpha_law.csv (alpha 0.003,
    0.03, the sound-speed pair, q 20 at alpha 0.03) and the alpha = 0.001 rows of
@@ -88,9 +89,12 @@ def reach(name, c, dx, depth, v, alpha=0.01):
 
 def fitting_reaches():
     out = table1_reaches(lambda tag: tag in FIT_TABLE1_ROWS, "table1_2026-12-16.csv")
-    out += [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]))
-            for r in rows("alpha_law.csv") if r["run"] == "dx05_t1/row_0.004_2"]
-    return out
+    return out + alpha_law_reaches(lambda r: r["run"] == "dx05_t1/row_0.004_2")
+
+
+def alpha_law_reaches(keep):
+    return [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]),
+                  float(r["alpha"])) for r in rows("alpha_law.csv") if keep(r)]
 
 
 def table1_reaches(keep, name="table1.csv"):
@@ -104,10 +108,8 @@ def checking_reaches():
                  float(r["alpha_used"]))
            for r in rows("accuracy_cost_reach.csv") if r["kernel"] == "gaussian" and float(r["dx"]) != 0.1]
     lo, hi = cal.BAND_FIT_RANGE["alpha"]
-    out += [reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]),
-                  float(r["alpha"]))
-            for r in rows("alpha_law.csv") if calibrated_model(r) and lo <= float(r["alpha"]) <= hi
-            and not r["run"].startswith(TABLE1_RUNS)]                  # those are in table1.csv
+    out += alpha_law_reaches(lambda r: calibrated_model(r) and lo <= float(r["alpha"]) <= hi
+                             and not r["run"].startswith(TABLE1_RUNS))      # those are in table1.csv
     out += table2_reaches(lambda a: lo <= a <= hi and a not in (0.003, 0.03))  # those two are in alpha_law.csv
     return out
 
@@ -119,11 +121,8 @@ def table2_reaches(keep):
 
 def outside_reaches():
     """Calibrated-model reaches below the measured alpha range."""
-    return table2_reaches(lambda a: a < cal.BAND_FIT_RANGE["alpha"][0]) + [
-        reach(f"alpha_law {r['run']}", float(r["c_rough"]), float(r["dx"]), float(r["H"]), float(r["V"]),
-              float(r["alpha"]))
-        for r in rows("alpha_law.csv") if calibrated_model(r) and r["run"] in ("dx05/row_0_0.004_2",
-                                                                              "q20_off/row_0_0.002_20")]
+    return table2_reaches(lambda a: a < cal.BAND_FIT_RANGE["alpha"][0]) + alpha_law_reaches(
+        lambda r: calibrated_model(r) and r["run"] in ("dx05/row_0_0.004_2", "q20_off/row_0_0.002_20"))
 
 
 def deficit(r, k_b):
