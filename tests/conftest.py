@@ -52,6 +52,15 @@ def pytest_terminal_summary(terminalreporter):
         tr.write_line(f"  {limit / max(sec, 1e-9):7.1f}x  {sec:7.1f} s of {limit:5.0f} s  {test}  ({what})")
 
 
+def script(name):
+    """scripts/<name>.py loaded as a module (the scripts are not a package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def run_scene(scene, t_end=None, max_steps=None, folder=None):
     """Run a Scene on this process (a one-rank decomposition); return the Simulation."""
     from decomposition.comm import SlabDecomposition, world

@@ -1,14 +1,10 @@
 """scripts/alpha_law.py's reach analysis on a made-up reach whose answers are
 known: layer means, the E19 slope a and the velocity spread u'."""
-import importlib.util
-
 import numpy as np
 
-from conftest import ROOT
+from conftest import script
 
-spec = importlib.util.spec_from_file_location("alpha_law", ROOT / "scripts" / "alpha_law.py")
-alpha_law = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(alpha_law)
+alpha_law = script("alpha_law")
 
 
 def test_reach_layers_recover_the_log_law_and_the_spread():

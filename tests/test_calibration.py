@@ -153,12 +153,8 @@ def test_balance_step_keeps_the_deficit():
 
 def friction_balance():
     """scripts/friction_balance.py as a module."""
-    import importlib.util
-    from conftest import ROOT
-    spec = importlib.util.spec_from_file_location("friction_balance", ROOT / "scripts" / "friction_balance.py")
-    fb = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(fb)
-    return fb
+    from conftest import script
+    return script("friction_balance")
 
 
 BAND_RUN = dict(dx=0.1, length=8.0, c=0.004, g=9.81, s0=0.01)

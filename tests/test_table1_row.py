@@ -9,7 +9,7 @@ import csv
 import pytest
 
 from mpisph import design
-from conftest import REFERENCE, ROOT, mpirun
+from conftest import REFERENCE, ROOT, mpirun, script
 
 
 def test_row_0006_q1_within_5_percent(tmp_path):
@@ -34,10 +34,7 @@ def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
     |n error| 0.01, 0.03, 0.08 (median 3.0 %, worst 8.0 %), a/v* over the
     paper's 1.2, 2.0, 0.5 (median 1.20, one within 30 %); a failed row is
     counted in the rows but not in the medians."""
-    import importlib.util
-    spec = importlib.util.spec_from_file_location("table1", ROOT / "scripts" / "table1.py")
-    t1 = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(t1)
+    t1 = script("table1")
     rows = [dict(n_err=0.01, H_err=0.006, a_over_u_star=1.2, a_over_u_star_paper=1.0),
             dict(n_err=-0.03, H_err=-0.018, a_over_u_star=1.0, a_over_u_star_paper=0.5),
             dict(n_err=0.08, H_err=0.048, a_over_u_star=0.25, a_over_u_star_paper=0.5),
