@@ -38,6 +38,7 @@ def read(path):
                    "scene": json.loads(h.attrs["scene_json"])}
             for k in ("depth", "velocity", "discharge", "density"):
                 out[k] = h[k][:n]
+            out["impulse"] = {k: h["impulse"][k][:n] for k in h["impulse"]} if "impulse" in h else {}
             out["vertical"] = []
             if "vertical" in h:
                 for key in sorted(h["vertical"], key=int):
@@ -79,6 +80,28 @@ def uniform_reach(depth, velocity, tol_time=0.02, tol_x=0.02):
         if length and (best is None or length > best[1] - best[0]):
             best = (int(i), int(i + length))
     return best
+
+
+def bed_shear(d, sc, rec, s0, g):
+    """The bed shear stress of a periodic reach over the records ``rec``, by wall
+    (N/m^2): each wall effect's streamwise impulse increase over the bed length
+    and the window's duration, sign turned so that a drag is positive, and
+    the friction wall's share of their sum.  ``e7`` is their sum over the pull
+    of gravity along the bed, rho g H S0 with the reach's own mass per metre
+    (E7: 1 in steady uniform flow).  None without impulse records."""
+    imp = d["impulse"]
+    t = d["time"][rec]
+    if not imp or len(t) < 2:
+        return None
+    dom = sc["domain"]
+    length, span = dom["x_max_m"] - dom["x_min_m"], t[-1] - t[0]
+    tau = {k: float(-(v[rec][-1] - v[rec][0]) / (length * span)) for k, v in imp.items()}
+    with np.errstate(invalid="ignore"):
+        mass_per_m = float(np.nanmean(np.nanmean(d["depth"][rec] * d["density"][rec], 1)))
+    pull = mass_per_m * g * s0 / math.hypot(1.0, s0)       # rho g H sin(theta), per metre of bed
+    total = sum(tau.values())
+    return dict(tau=tau, total=total, pull=pull, e7=total / pull,
+                friction_share=tau.get("friction_x", 0.0) / total if total else math.nan)
 
 
 def fit_log_law(z, u, ks):
@@ -138,6 +161,7 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
                c_rough=sc["walls"]["c_rough"], alpha=sc["physics"]["alpha"], dx=dx,
                depth_time_range=float(np.max(np.ptp(depth[:, a_:b_], 0)) / H),
                velocity_x_range=float(np.ptp(np.nanmean(vel[:, a_:b_], 0)) / V))
+    out["bed"] = bed_shear(d, sc, rec, s0, g) if sc.get("domain", {}).get("periodic_x") else None
     # vertical profile(s) inside the reach
     out["profile"] = None
     for vp in d["vertical"]:
@@ -215,6 +239,11 @@ def text(r):
         f"friction       n = {r['manning_n']:.4g} (E8), k_s = {r['ks']:.3g} m (E12), v* = {r['u_star']:.4g} m/s "
         f"(E10), D_a = {r['d_a']:.4g} (E13)",
     ]
+    b = r.get("bed")
+    if b:
+        parts = ", ".join(f"{k.replace('_x', '')} {v:.4g}" for k, v in b["tau"].items())
+        lines.append(f"bed shear      tau_b = {b['total']:.4g} N/m^2 ({parts}); friction share {b['friction_share']:.3g}; "
+                     f"tau_b / (rho g H S0) = {b['e7']:.4g} (E7)")
     p = r.get("profile")
     if p:
         lines.append(f"log law E19    at x = {p['x']:g} m: a = {p['a']:.4g} m/s, b = {p['b']:.4g} m/s "

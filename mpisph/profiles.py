@@ -26,6 +26,13 @@ attribute ``records`` says how many rows are valid.  It is raised only after
 the row is flushed, so every counted row is complete; a run killed inside a
 write may leave the next row partly written and not counted.
 
+Wall impulses (``/impulse/<wall>_x``, N s per metre of width, one value
+per record): the streamwise impulse each wall effect of the scene has given
+the fluid since t = 0, summed over the ranks (``friction_x``: E17,
+``lennard_jones_x``: E6).  Between two records, minus its increase over the
+bed length and the time between them is that wall's part of the bed shear
+stress tau_b of E7.
+
 Vertical velocity profiles: at each x of ``profiles.vertical_x_m``, the
 particles within dx_bin/2 of x, in layers of one particle spacing from the
 bed: mean vx per layer (``/vertical/<i>/u``, records x layers, and ``z``).
@@ -38,13 +45,17 @@ import numpy as np
 
 from .output import _attr, use_mpio
 
+IMPULSES = {"friction_impulse_x_N_s_m": "friction_x", "wall_impulse_x_N_s_m": "lennard_jones_x"}
 FIELDS = {"depth": "m", "velocity": "m/s", "discharge": "m^2/s", "momentum": "kg/(s m)",
           "density": "kg/m^3", "surface": "m", "froude": "1"}
 
 
 class ProfileRecorder:
-    def __init__(self, folder, scene, decomp, parallel=None, resume=None):
+    def __init__(self, folder, scene, decomp, parallel=None, resume=None, counters=()):
+        """``counters``: the names of the simulation's counters (Simulation.counters);
+        those of IMPULSES get a dataset."""
         c = scene.profiles
+        self.impulses = [k for k in IMPULSES if k in counters]
         self.decomp = decomp
         self.path = os.path.join(folder, "profiles.h5")
         self.dxb = c.dx_m
@@ -81,6 +92,9 @@ class ProfileRecorder:
                                  dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
                 g.create_dataset("z_mean", shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
                                  dtype="f8", fillvalue=np.nan).attrs["units"] = "m above the bed"
+            for k in self.impulses:
+                h.create_dataset(f"impulse/{IMPULSES[k]}", shape=(self.n_rec,), maxshape=(None,),
+                                 chunks=(min(self.n_rec, 1024),), dtype="f8", fillvalue=np.nan).attrs["units"] = "N s/m"
         if resume is not None:
             # a restart: records up to the checkpoint stay, later ones are blanked
             self.count = int(resume)
@@ -101,7 +115,8 @@ class ProfileRecorder:
                 create(h)
 
     def _datasets(self, h):
-        return ["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]
+        return (["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]
+                + [f"impulse/{IMPULSES[k]}" for k in self.impulses if f"impulse/{IMPULSES[k]}" in h])
 
     def _grow(self, h, rows):
         """Make room for ``rows`` records (all ranks call it when mpio: a collective)."""
@@ -133,7 +148,9 @@ class ProfileRecorder:
                                   np.bincount(layer, ms * (fluid.y[:n][sel] - self.bed), minlength=self.nz)]))
         return sums, top, vert
 
-    def record(self, t, fluid):
+    def record(self, t, fluid, counters=None):
+        """One record at time t; ``counters``: Simulation.counters() (every rank
+        passes the same, global values), needed when the file has impulses."""
         d = self.decomp
         sums, top, vert = self._sums(fluid)
         flat = np.concatenate([sums.ravel()] + [v.ravel() for v in vert])
@@ -165,10 +182,7 @@ class ProfileRecorder:
                 if grow:
                     self._grow(h, self.n_rec)
                 if d.rank == 0:
-                    h["time"][r] = t
-                    for i, (u, z) in enumerate(vrows):
-                        h[f"vertical/{i}/u"][r, :] = u
-                        h[f"vertical/{i}/z_mean"][r, :] = z
+                    self._write_rank0(h, r, t, vrows, counters)
                 own = np.flatnonzero(d.owns(self.x))           # the bounds may have moved
                 if len(own):
                     a, b = own[0], own[-1] + 1                 # a slab's stations are contiguous
@@ -180,12 +194,19 @@ class ProfileRecorder:
             with h5py.File(self.path, "a") as h:
                 if grow:
                     self._grow(h, self.n_rec)
-                h["time"][r] = t
+                self._write_rank0(h, r, t, vrows, counters)
                 for name, row in rows.items():
                     h[name][r, :] = row
-                for i, (u, z) in enumerate(vrows):
-                    h[f"vertical/{i}/u"][r, :] = u
-                    h[f"vertical/{i}/z_mean"][r, :] = z
                 h.flush()
                 h.attrs["records"] = r + 1
         self.count += 1
+
+    def _write_rank0(self, h, r, t, vrows, counters):
+        """Record r's time, vertical profiles and wall impulses (rank 0's part)."""
+        h["time"][r] = t
+        for i, (u, z) in enumerate(vrows):
+            h[f"vertical/{i}/u"][r, :] = u
+            h[f"vertical/{i}/z_mean"][r, :] = z
+        for k in self.impulses:
+            if f"impulse/{IMPULSES[k]}" in h:            # a file from before impulses has none
+                h[f"impulse/{IMPULSES[k]}"][r] = counters[k]

@@ -205,9 +205,10 @@ class Simulation:
                 st.t + interval if interval > 0 else math.inf)
             if sc.profiles.interval_s > 0:
                 from .profiles import ProfileRecorder
-                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None)
+                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None,
+                                             counters=self.counters())
                 if r is None:
-                    self._prof.record(st.t, self.fluid)
+                    self._prof.record(st.t, self.fluid, self.counters())
                 self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
                     st.t + sc.profiles.interval_s)
             if sc.probes or sc.gauges:
@@ -237,7 +238,7 @@ class Simulation:
                 writer.write(st.t, st.step_count, self._with_pressure())
                 self._next_snap += interval
             if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
-                prof.record(st.t, self.fluid)
+                prof.record(st.t, self.fluid, self.counters())
                 self._next_prof += p_int
             if probes is not None:
                 probes.maybe_record(st.t, self.fluid)

@@ -136,7 +136,9 @@ def main(argv=None):
             r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=v_paper, n_sim=n_sim, n_paper=n_paper,
                      n_err=n_sim / n_paper - 1, H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
-                     a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]))
+                     a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]),
+                     friction_share=(res["bed"] or {}).get("friction_share", math.nan),
+                     e7=(res["bed"] or {}).get("e7", math.nan))
         results.append(r)
         if comm.rank == 0:
             msg = r.get("error") or (f"H_sim {r['H_sim']:.4g} m vs {r['H_paper']:.4g} ({100 * r['H_err']:+.1f} %), "
@@ -168,7 +170,7 @@ def summarise(results):
 
 def write_outputs(results, a):
     keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim",
-            "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "wall_s", "error"]
+            "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "friction_share", "e7", "wall_s", "error"]
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, keys, extrasaction="ignore")
@@ -178,16 +180,17 @@ def write_outputs(results, a):
     print(f"[table1] {summary}")
     if a.md:
         lines = ["| C_rough | q (m²/s) | α | D_a | H paper (m) | H reach (m) | H sim (m) | H error | V sim (m/s) | "
-                 "n paper | n sim | n error | a/v* paper | a/v* sim | wall (s) |", "|" + "---|" * 15]
+                 "n paper | n sim | n error | a/v* paper | a/v* sim | friction share | wall (s) |", "|" + "---|" * 16]
         for r in results:
             if "error" in r:
                 lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
-                             f"— | — | — | — | — | — | — | — | {r['error'][:60]} | {r['wall_s']:.0f} |")
+                             f"— | — | — | — | — | — | — | — | {r['error'][:60]} | — | {r['wall_s']:.0f} |")
                 continue
             lines.append(f"| {r['c_rough']:g} | {r['q']:g} | {r['alpha']:g} | {r['d_a']:.3f} | {r['H_paper']:.3f} | "
                          f"{r['H_reach']:.3f} | {r['H_sim']:.3f} | {100 * r['H_err']:+.1f} % | {r['V_sim']:.3f} | "
                          f"{r['n_paper']:.4g} | {r['n_sim']:.4g} | {100 * r['n_err']:+.1f} % | "
-                         f"{r['a_over_u_star_paper']:.3g} | {r['a_over_u_star']:.3g} | {r['wall_s']:.0f} |")
+                         f"{r['a_over_u_star_paper']:.3g} | {r['a_over_u_star']:.3g} | {r.get('friction_share', math.nan):.3f} | "
+                         f"{r['wall_s']:.0f} |")
         lines += ["", summary]
         Path(a.md).write_text("\n".join(lines) + "\n")
     if a.png:

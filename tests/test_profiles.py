@@ -134,3 +134,37 @@ def test_station_table_is_the_window_mean_of_the_records(runs, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--window 5 6" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert not bad.exists()
+
+
+def test_wall_impulses_close_the_momentum_budget(tmp_path):
+    """The wall impulses in profiles.h5 are the momentum the walls took: on a
+    periodic reach (no inflow, pair forces cancel), for every record
+    P(t) - P(0) = M g_x t + I_friction(t) + I_lennard_jones(t), with P from the
+    stations' momentum, to 1e-9 of the gravity impulse; bed_shear's tau_b
+    is -dI/dt per metre of bed and e7 = tau_b / (rho g H S0) follows from it."""
+    import tomllib
+
+    from conftest import CASES, run_scene
+    from mpisph import analysis
+    from mpisph import scene as scn
+    d = tomllib.loads((CASES / "uniform_reach_tiny.toml").read_text())
+    d["domain"]["x_max_m"] = d["walls"]["segments"][0][2] = d["fluid"][0]["x_max_m"] = 2.0
+    d["profiles"].update(x_end_m=2.0, vertical_x_m=[1.0], interval_s=0.1)
+    run_scene(scn.from_dict(d), t_end=1.0, folder=tmp_path)
+    r = analysis.read(tmp_path / "profiles.h5")
+    with h5py.File(tmp_path / "profiles.h5", "r") as h:
+        assert h["impulse/friction_x"].attrs["units"] == "N s/m"
+    imp = r["impulse"]
+    assert sorted(imp) == ["friction_x", "lennard_jones_x"] and r["n"] == 11
+    with h5py.File(tmp_path / "profiles.h5", "r") as h:
+        p = h["momentum"][:r["n"]].sum(1) * d["profiles"]["dx_m"]
+    mass = (r["depth"][0] * r["density"][0]).sum() * d["profiles"]["dx_m"]
+    gx, t = d["physics"]["gravity_m_s2"][0], r["time"] - r["time"][0]
+    walls = imp["friction_x"] - imp["friction_x"][0] + imp["lennard_jones_x"] - imp["lennard_jones_x"][0]
+    assert imp["friction_x"][0] == 0 and imp["friction_x"][-1] < 0      # zero at t = 0, then a drag
+    np.testing.assert_allclose(p - p[0], mass * gx * t + walls, rtol=0, atol=1e-9 * mass * gx * t[-1])
+    s0, g = analysis.slope_and_g(r["scene"])
+    b = analysis.bed_shear(r, r["scene"], slice(0, r["n"]), s0, g)
+    assert b["total"] == pytest.approx(-walls[-1] / (2.0 * t[-1]), rel=1e-12)
+    assert b["e7"] == pytest.approx(1 - (p[-1] - p[0]) / (mass * gx * t[-1]), rel=1e-9)
+    assert 0 < b["friction_share"] < 1

@@ -39,7 +39,8 @@ def assert_same_run(a, b):
         assert np.allclose(pa[k], pb[k], rtol=1e-10, atol=1e-10 * np.abs(pa[k]).max()), k
     with h5py.File(a / "profiles.h5", "r") as ha, h5py.File(b / "profiles.h5", "r") as hb:
         assert ha.attrs["records"] == hb.attrs["records"] > 10
-        for k in ("time", "depth", "velocity", "discharge", "vertical/0/u"):
+        for k in ("time", "depth", "velocity", "discharge", "vertical/0/u", "impulse/friction_x",
+                  "impulse/lennard_jones_x"):
             x, y = ha[k][:], hb[k][:]
             assert x.shape == y.shape
             assert np.allclose(x, y, rtol=1e-10, atol=1e-12, equal_nan=True), k
