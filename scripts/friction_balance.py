@@ -3,6 +3,7 @@ model's own relation"), measured and checked from the run tables in docs/.
 
     .venv/bin/python scripts/friction_balance.py [--md FILE]
     .venv/bin/python scripts/friction_balance.py --band RUN_DIR:X0:X1 [...] [--last 3]
+    .venv/bin/python scripts/friction_balance.py --refit
 
 --band reads a run's snapshots instead (any run over a straight bed at
 y = 0, a channel too; mpisph.analysis.band) and prints, per snapshot of the
@@ -29,6 +30,11 @@ C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
    0.03, the sound-speed pair, q 20 at alpha 0.03) and the alpha = 0.001 rows of
    docs/table2.csv; then, apart, the reaches below that alpha range
    (alpha 0 and 0.0001), where the relation was not measured.
+
+--refit prints, instead of the tables, two alternatives judged by leave one
+out on every Table 1 row of docs/table1.csv (and the dx = 0.05 m reach):
+the same line refitted on those 23 reaches, and ln Delta on ln D_a and
+ln C_rough.
 
 Each row's error is C_rough from the relation, given the run's own n and H,
 over the C_rough the run used: the error of a first guess for ``mpisph
@@ -167,6 +173,40 @@ def table(reaches, k_b, coef_for, deficits=True):
     return lines
 
 
+def refit(k_b):
+    """The alternatives to the constants, each judged by leave-one-out on every
+    Table 1 row of docs/table1.csv and the dx = 0.05 m reach: ln Delta on
+    ln D_a (the relation's form, refitted on these 23), and on ln D_a and
+    ln C_rough.  Returns the reaches and, per form (False: D_a alone, True:
+    with C_rough), the first-guess errors of ``table``."""
+    reaches = table1_reaches(lambda tag: True) + alpha_law_reaches(lambda r: r["run"] == "dx05_t1/row_0.004_2")
+
+    def design(rs, with_c):
+        cols = [np.ones(len(rs)), np.log([r["d_a"] for r in rs])] + ([np.log([r["c"] for r in rs])] if with_c else [])
+        return np.stack(cols, 1)
+
+    errs = {False: [], True: []}
+    for r in reaches:
+        rest = [x for x in reaches if x is not r]
+        for with_c in errs:
+            beta = np.linalg.lstsq(design(rest, with_c), np.log([deficit(x, k_b) for x in rest]), rcond=None)[0]
+            delta = math.exp(float(design([r], with_c)[0] @ beta))
+            errs[with_c].append(cal.c_rough_for_band(r["n"], r["H"], S0, k_b, delta, r["V"]) / r["c"] - 1)
+    return reaches, errs
+
+
+def refit_lines(k_b):
+    reaches, errs = refit(k_b)
+    lines = ["| reach | D_a | C_rough | Delta | D_a alone | D_a and C_rough |", "|---|---|---|---|---|---|"]
+    for i, r in enumerate(reaches):
+        lines.append(f"| {r['name']} | {r['d_a']:.3f} | {r['c']:g} | {deficit(r, k_b):.2f} | "
+                     f"{errs[False][i]:+.1%} | {errs[True][i]:+.1%} |")
+    med = {k: (np.median(np.abs(v)), np.max(np.abs(v))) for k, v in errs.items()}
+    lines.append(f"| **median, worst** | | | | {med[False][0]:.1%}, {med[False][1]:.1%} | "
+                 f"{med[True][0]:.1%}, {med[True][1]:.1%} |")
+    return lines
+
+
 def paper_reaches():
     """Each Table 1 row of docs/table1.csv as the paper ran it: its H, V = q / H
     and its own n (from its measured velocity, METHOD.md section 7)."""
@@ -192,12 +232,17 @@ def main(argv=None):
     ap.add_argument("--md", help="write the tables (markdown) here too")
     ap.add_argument("--band", nargs="+", metavar="RUN_DIR:X0:X1", help="the band of runs' snapshots instead")
     ap.add_argument("--last", type=int, default=3, help="with --band: snapshots from the end (default 3)")
+    ap.add_argument("--refit", action="store_true", help="the alternatives to the constants, leave one out "
+                    "on every Table 1 row, instead of the tables")
     args = ap.parse_args(argv)
     if args.band:
         print_bands(args.band, args.last)
         return 0
     kb_mean, kb_std, kb_n = band_rows()
     k_b = round(kb_mean, 2)
+    if args.refit:
+        print("\n".join(refit_lines(k_b)))
+        return 0
     fitting = fitting_reaches()
     coef = fit(fitting, k_b)
     lines = [f"k_b = {kb_mean:.4f} +- {kb_std:.4f} over {kb_n} reaches; used: {k_b:g} "

@@ -219,3 +219,21 @@ def test_band_constants_are_the_measured_ones():
         assert len(errs) >= 9
         assert np.median([abs(b) for b, _ in errs]) < 0.05
         assert np.median([abs(e) for _, e in errs]) > 0.10
+
+
+def test_refits_do_not_beat_the_constants():
+    """docs/calibrate.md's refits (friction_balance.py --refit): each form of
+    Delta, fitted on all but one of the 22 Table 1 rows and the dx = 0.05 m
+    reach, predicts the one left out with a median error within one point of
+    the fixed constants' on the reaches they never saw, and misses the
+    deepest row (0.006:40, D_a 0.030) by more than 50 %: the ill-conditioned
+    end that the design warning covers."""
+    fb = friction_balance()
+    reaches, errs = fb.refit(cal.BAND_ROWS)
+    assert len(reaches) == 23
+    fixed = np.median([abs(fb.errors(r, cal.BAND_ROWS, cal.BAND_DEFICIT)[0]) for r in fb.checking_reaches()])
+    deepest = [r["name"] for r in reaches].index("table1 0.006_40")
+    assert reaches[deepest]["d_a"] < cal.BAND_CHECKED_D_A_MIN
+    for e in errs.values():
+        assert abs(np.median(np.abs(e)) - fixed) < 0.01
+        assert int(np.argmax(np.abs(e))) == deepest and abs(e[deepest]) > 0.5
