@@ -1,5 +1,6 @@
 """Longitudinal profiles in HDF5: 1 rank = 2 ranks (mpio) = 2 ranks (gathered), and
-a killed run keeps every record written so far."""
+a killed run keeps every record written so far; the wall impulses close the
+momentum budget."""
 import csv
 import math
 import os
@@ -17,12 +18,13 @@ from conftest import ROOT, mpiexec, mpirun, record_margin
 
 SCENE = ROOT / "tests" / "channel_tiny.toml"
 NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude")
+IMPULSES = ("impulse/friction_x", "impulse/lennard_jones_x")
 
 
 def read(folder):
     with h5py.File(folder / "profiles.h5", "r") as h:
         n = int(h.attrs["records"])
-        out = {k: h[k][:n] for k in NAMES}
+        out = {k: h[k][:n] for k in NAMES + IMPULSES}
         out["time"] = h["time"][:n]
         out["x"] = h["x"][:]
         out["u_vertical"] = h["vertical/0/u"][:n]
@@ -49,7 +51,7 @@ def test_profiles_same_on_one_two_and_four_ranks(runs):
     for tag in ("mpio", "gather", "mpio4"):
         other = runs[tag]
         assert np.array_equal(one["time"], other["time"])
-        for k in NAMES + ("u_vertical",):
+        for k in NAMES + IMPULSES + ("u_vertical",):
             a, b = one[k], other[k]
             assert np.array_equal(np.isnan(a), np.isnan(b)), (tag, k)
             ok = ~np.isnan(a)
