@@ -160,3 +160,25 @@ def test_a_wrong_mpiexec_first_on_path_changes_nothing(tmp_path):
     r = mpirun(2, ["-c", WORLDS], timeout=60, env=env)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["2:MPICH", "2:MPICH"], r.stdout
+
+
+def test_a_run_reads_no_memory_it_did_not_write(tmp_path):
+    """2000 steps of the tiny channel (inflow, outflow, Lennard-Jones and
+    friction walls) on 1 and 2 ranks give the same state, bitwise, when every
+    block malloc hands out starts as garbage (glibc's MALLOC_PERTURB_, shown
+    to be in force: a fresh numpy.empty holds its byte) as when it does not:
+    no result depends on uninitialised memory, so none on what the process
+    ran before."""
+    import subprocess
+    import sys
+    env = dict(os.environ, MALLOC_PERTURB_="165")
+    probe = subprocess.run([sys.executable, "-c", "import numpy as np; b = np.empty(1000).view(np.uint8); "
+                            "print(int(b.min()), int(b.max()))"], env=env, capture_output=True, text=True, check=True)
+    assert probe.stdout.split() == ["90", "90"], probe.stdout               # 165 ^ 0xff
+    scene = ROOT / "tests" / "channel_tiny.toml"
+    for n in (1, 2):
+        plain = state(tmp_path, n, scene, 2000)
+        assert len(plain["id"]) > 100                                     # the inflow has filled part of it
+        r = mpirun(n, [SCRIPT, scene, 2000, tmp_path / "perturbed.npz"], env={"MALLOC_PERTURB_": "165"})
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert_same(plain, np.load(tmp_path / "perturbed.npz"))
