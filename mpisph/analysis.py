@@ -13,6 +13,9 @@ and ``mpisph calibrate``).  Plain h5py and numpy.
    C_e by E24 with the scene's C_rough, and the eddy viscosity: the
    parabola of E22 and the one measured from the profile's own gradient,
    nu_t = g S0 (H - z) / (dv/dz) (E20, E21).
+4. On a periodic reach whose file records the wall impulses: the bed shear
+   stress by wall over the window, the friction wall's share and
+   tau_b / (rho g H S0) (E7; ``bed_shear``).
 """
 import json
 import math

@@ -18,7 +18,8 @@ compared with the paper's H (an error in n shows in H times 0.6).  Table 2
 gives no n: its "n paper" is H^(2/3) S0^(1/2) / (q / H).
 
 Writes a CSV and a Markdown table (H, V, n simulated against the paper, with
-relative errors, and the run cost), and a figure of n against D_a grouped by
+relative errors, the friction wall's share of the bed shear and E7's ratio
+from the wall impulses (mpisph.analysis.bed_shear), and the run cost), and a figure of n against D_a grouped by
 C_rough, the simulated points over the paper's (like the paper's Figures 5
 and 9); for Table 2, a/v* against D_a per alpha (Figure 7).
 """
