@@ -190,15 +190,35 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
                               nu_measured=nu_measured.tolist(),
                               nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
                               u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
+        out["profile"].update(viscous_regime(sc, z[ok], nu_measured, H))
         break
     return out
+
+
+def viscous_regime(sc, z, nu_measured, H):
+    """The measured eddy viscosity against the artificial viscosity's own
+    scale nu_art = alpha c_s h / 8 (Monaghan's 2D estimate for E4 applied to
+    every pair; E4 acts on approaching pairs only, so this is a scale, not
+    an identity): the median of nu_measured over 0.2 H < z < 0.8 H divided
+    by nu_art.  Near 1, the momentum above the friction band is carried by
+    the artificial viscosity alone, a laminar flow (E30's viscous-smooth
+    side); well above 1, particle disorder carries it too."""
+    ph, pa = sc.get("physics", {}), sc.get("particles", {})
+    try:
+        c_s = ph["sound_speed_factor"] * ph["max_speed_m_s"]
+        nu_art = ph["alpha"] * c_s * pa["h_over_dx"] * pa["dx_m"] / 8.0
+    except KeyError:
+        return dict(nu_artificial=math.nan, nu_ratio=math.nan)
+    mid = (z > 0.2 * H) & (z < 0.8 * H) & np.isfinite(nu_measured)
+    ratio = float(np.median(nu_measured[mid]) / nu_art) if mid.any() and nu_art > 0 else math.nan
+    return dict(nu_artificial=float(nu_art), nu_ratio=ratio)
 
 
 def band(folder, x0, x1, last=2):
     """The friction band of a run's last ``last`` snapshots over x0 <= x < x1
     (a straight bed at y = 0): per snapshot a dict of the area of water per
     metre (depth), the mean velocity, k_b (fluid particles within r0 of the
-    bed x dx^2 / r0), the band's r.m.s. speed v_b, its deficit
+    bed x dx^2 / r0), the band's r.m.s. speed v_b and mean height z_b, its deficit
     (V - v_b) / v*, D_a, and the balance C_rough k_b <v_b^2> / (g H S0),
     which is 1 in steady uniform flow (E7 with E17; mpisph.calibration)."""
     folder = Path(folder)
@@ -222,7 +242,7 @@ def band(folder, x0, x1, last=2):
                 k_b = inside.sum() * dx * dx / (r0 * (x1 - x0))
                 us = float(cal.shear_velocity(depth, s0, g))
                 out.append(dict(time=float(p.attrs["time_s"]), depth=depth, velocity=v, k_b=k_b,
-                                v_b=math.sqrt(v_b2), deficit=(v - math.sqrt(v_b2)) / us, d_a=dx / depth,
+                                v_b=math.sqrt(v_b2), z_b=float(y[inside].mean()), deficit=(v - math.sqrt(v_b2)) / us, d_a=dx / depth,
                                 balance=c * k_b * v_b2 / (g * depth * s0), c_rough=c, dx=dx, slope=s0))
     except (OSError, KeyError, ValueError) as exc:
         raise AnalysisError(f"{folder} holds no readable profiles.h5 and snapshots.h5 ({exc})") from None
@@ -252,6 +272,9 @@ def text(r):
         lines.append(f"log law E19    at x = {p['x']:g} m: a = {p['a']:.4g} m/s, b = {p['b']:.4g} m/s "
                      f"(rms {p['rms']:.3g} m/s over {len(p['z'])} layers), a/v* = {p['a_over_u_star']:.3g} "
                      f"(theory 1/kappa = 2.5), C_e = {p['c_e']:.3g} (E24, E25)")
+        if math.isfinite(p.get("nu_ratio", math.nan)):
+            lines.append(f"eddy viscosity at mid-depth (0.2-0.8 H) {p['nu_ratio']:.3g} x alpha c_s h / 8 = "
+                         f"{p['nu_artificial']:.3g} m^2/s (near 1: carried by the artificial viscosity alone)")
     else:
         lines.append("log law E19    no vertical profile station inside the uniform reach")
     return "\n".join(lines)

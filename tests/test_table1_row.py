@@ -5,6 +5,7 @@ n = 0.0261) is the cheapest; with h = 1.2 dx the same reach gave n 16 % low
 and H 10.3 % shallow, so the test tells the two settings apart.  About a
 minute on 2 cores."""
 import csv
+import math
 
 import pytest
 
@@ -27,6 +28,11 @@ def test_row_0006_q1_within_5_percent(tmp_path):
     # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
     assert abs(float(row["H_err"])) <= 0.05
     assert float(row["n_sim"]) == pytest.approx(float(paper["manning_n"]), rel=0.08)
+    # scripts/band_split.py on the same reach: its parts add up to this n error,
+    # and the band holds the 1.67-1.79 rows of every Table 1 row (docs/table1.md)
+    s = script("band_split").reach(out / "row_0.006_1", last=3)
+    assert s["depth"] + s["band"] + s["above"] == pytest.approx(math.log(1 + float(row["n_err"])), rel=1e-9)
+    assert 1.55 <= s["k_b"] <= 1.9
 
 
 def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
