@@ -197,16 +197,17 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
 
 def viscous_regime(sc, z, nu_measured, H):
     """The measured eddy viscosity against the artificial viscosity's own
-    scale nu_art = alpha c_s h / 8 (Monaghan's 2D estimate for E4 applied to
-    every pair; E4 acts on approaching pairs only, so this is a scale, not
-    an identity): the median of nu_measured over 0.2 H < z < 0.8 H divided
-    by nu_art.  Near 1, the momentum above the friction band is carried by
-    the artificial viscosity alone, a laminar flow (E30's viscous-smooth
-    side); well above 1, particle disorder carries it too."""
+    shear viscosity nu_art = alpha c_s h / 16: E4 acts on approaching pairs
+    only, half of Monaghan's 2D alpha c_s h / 8 for every pair, and a
+    decaying shear wave measures that (tests/test_viscosity.py, alpha 0.03-0.2).
+    Returns nu_art and the median of nu_measured over 0.2 H < z < 0.8 H
+    divided by it: near 1, the artificial viscosity alone carries the
+    momentum above the friction band (a laminar flow, E30's viscous-smooth
+    side); above 1, particle disorder carries the rest."""
     ph, pa = sc.get("physics", {}), sc.get("particles", {})
     try:
         c_s = ph["sound_speed_factor"] * ph["max_speed_m_s"]
-        nu_art = ph["alpha"] * c_s * pa["h_over_dx"] * pa["dx_m"] / 8.0
+        nu_art = ph["alpha"] * c_s * pa["h_over_dx"] * pa["dx_m"] / 16.0
     except KeyError:
         return dict(nu_artificial=math.nan, nu_ratio=math.nan)
     mid = (z > 0.2 * H) & (z < 0.8 * H) & np.isfinite(nu_measured)
@@ -273,8 +274,8 @@ def text(r):
                      f"(rms {p['rms']:.3g} m/s over {len(p['z'])} layers), a/v* = {p['a_over_u_star']:.3g} "
                      f"(theory 1/kappa = 2.5), C_e = {p['c_e']:.3g} (E24, E25)")
         if math.isfinite(p.get("nu_ratio", math.nan)):
-            lines.append(f"eddy viscosity at mid-depth (0.2-0.8 H) {p['nu_ratio']:.3g} x alpha c_s h / 8 = "
-                         f"{p['nu_artificial']:.3g} m^2/s (near 1: carried by the artificial viscosity alone)")
+            lines.append(f"eddy viscosity at mid-depth (0.2-0.8 H) {p['nu_ratio']:.3g} x alpha c_s h / 16 = "
+                         f"{p['nu_artificial']:.3g} m^2/s, E4's own (near 1: the artificial viscosity alone)")
     else:
         lines.append("log law E19    no vertical profile station inside the uniform reach")
     return "\n".join(lines)

@@ -150,13 +150,13 @@ def test_periodic_reach_is_one_station_steady_by_its_trend(tmp_path):
 
 def test_viscous_regime_of_a_laminar_profile(tmp_path):
     """A laminar profile under E20's stress, u = (g S0 / nu)(H z - z^2 / 2) + u0,
-    with nu = alpha c_s h / 8: the measured mid-depth eddy viscosity is that
+    with nu = alpha c_s h / 16: the measured mid-depth eddy viscosity is that
     nu (central differences are exact on a parabola), so the ratio is 1;
     with nu doubled it is 2; a scene without the sound speed gives NaN."""
     write_profiles(tmp_path / "p.h5", noise=0.0, u_noise=0.0)
     sc = dict(scene(), particles={"dx_m": DX, "h_over_dx": 1.5})
     sc["physics"].update(sound_speed_factor=10.0, max_speed_m_s=12.0)
-    nu_art = 0.01 * 120.0 * 0.15 / 8
+    nu_art = 0.01 * 120.0 * 0.15 / 16
     for factor in (1.0, 2.0):
         with h5py.File(tmp_path / "p.h5", "r+") as h:
             h.attrs["scene_json"] = json.dumps(sc)
@@ -166,6 +166,6 @@ def test_viscous_regime_of_a_laminar_profile(tmp_path):
         p = analysis.analyse(tmp_path / "p.h5")["profile"]
         assert p["nu_artificial"] == pytest.approx(nu_art, rel=1e-12)
         assert p["nu_ratio"] == pytest.approx(factor, rel=1e-9)
-    assert "x alpha c_s h / 8" in analysis.text(analysis.analyse(tmp_path / "p.h5"))
+    assert "x alpha c_s h / 16" in analysis.text(analysis.analyse(tmp_path / "p.h5"))
     write_profiles(tmp_path / "q.h5", noise=0.0, u_noise=0.0)
     assert math.isnan(analysis.analyse(tmp_path / "q.h5")["profile"]["nu_ratio"])

@@ -34,3 +34,9 @@ def test_parts_worked_by_hand():
     s = bs.split(1.1, v_p * 1.1 ** 0.5, vb_p * 1.1 ** 0.5, 0.09, p, 0.01)
     assert (s["depth"], s["band"], s["above"]) == pytest.approx((math.log(1.1) / 6, 0.0, 0.0), abs=1e-12)
     assert s["depth"] + s["band"] + s["above"] == pytest.approx(s["total"], rel=1e-12)
+
+
+def test_a_folder_without_a_run_is_a_clear_error(tmp_path, capsys):
+    assert script("band_split").main([str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err
+    assert "band_split.py: error:" in err and str(tmp_path / "none") in err and "Traceback" not in err
