@@ -23,21 +23,18 @@ the paper's rows (E7 with E17) at v_b,p (H_s / H_p)^(1/2), so of E8's
 (2/3) ln(H_s / H_p) only a sixth of the log is the depth's own.  "band" >
 0: the reach's band moves slower than the paper's would at that depth.
 "above" < 0: the flow above the band adds more speed to it than the
-paper's.  It also prints the band rows
-the paper's profile implies, k_b,p = g H_p S0 / (C_rough v_b,p^2) (E7 with
-E17), beside the reach's own k_b, and the reach's mid-depth eddy viscosity
-over E4's own, alpha c_s h / 16 (mpisph.analysis.viscous_regime).  The paper's fit is
-evaluated at z_b, below the layers it was fitted on: an extrapolation, as
-E24 is.
+paper's.  It also prints the band rows the paper's profile implies,
+k_b,p = g H_p S0 / (C_rough v_b,p^2) (E7 with E17), beside the reach's own
+k_b, and the reach's mid-depth eddy viscosity over E4's own, alpha c_s h /
+16 (mpisph.analysis.viscous_regime).  The paper's fit is evaluated at z_b,
+below the layers it was fitted on: an extrapolation, as E24 is.
 """
 import argparse
 import csv
-import json
 import math
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,11 +69,7 @@ def split(h_s, v_s, vb_s, z_b, paper, slope, g=cal.G):
 def reach(folder, last):
     """One row folder: its paper row, analysis and band, and the split."""
     folder = Path(folder)
-    try:
-        with h5py.File(folder / "profiles.h5", "r") as h:
-            sc = json.loads(h.attrs["scene_json"])
-    except (OSError, KeyError, ValueError) as exc:
-        raise analysis.AnalysisError(f"{folder}: no readable profiles.h5 ({exc})") from None
+    sc = analysis.read(folder / "profiles.h5")["scene"]
     tag = sc.get("name", "").split("_")
     if len(tag) != 3 or tag[0] != "table1":
         raise analysis.AnalysisError(f"{folder}: scene {sc.get('name')!r} is not a Table 1 row of scripts/table1.py")
