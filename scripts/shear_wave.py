@@ -3,7 +3,7 @@
     .venv/bin/python scripts/shear_wave.py [--alpha 0.01 0.03 0.05 0.2] [--h-over-dx 1.5] [--t-end 3]
 
 A slab 1 m long (periodic) and 1 m deep, dx = 0.05 m, c_s = 20 m/s, starts
-at rest but for v_y = U sin(k x), U = 0.05 m/s, k = 2 pi / L.  Navier-Stokes
+at rest but for v_y = U sin(k x), U = 0.05 m/s (--amplitude), k = 2 pi / L.  Navier-Stokes
 gives v_y = U exp(-nu k^2 t) sin(k x).  The script fits the decay of the
 wave's amplitude in the slab's middle (0.3 < y < 0.7 m, a full kernel from
 the free surfaces) over ten records and prints nu against alpha c_s h / 16
@@ -26,7 +26,7 @@ from mpisph.simulation import Simulation  # noqa: E402
 L, DX, U = 1.0, 0.05, 0.05
 
 
-def shear_wave(alpha, h_over_dx, t_end, records=10, kernel="gaussian", extra_effects=()):
+def shear_wave(alpha, h_over_dx, t_end, records=10, kernel="gaussian", extra_effects=(), amplitude=U):
     """(scene, k, records x [time, amplitude, total y momentum])."""
     sc = from_dict({"name": "shear_wave", "effects": ["pressure", "artificial_viscosity"] + list(extra_effects),
                     "domain": {"x_min_m": 0.0, "x_max_m": L, "y_min_m": -1.0, "y_max_m": 2.0, "periodic_x": True},
@@ -39,7 +39,7 @@ def shear_wave(alpha, h_over_dx, t_end, records=10, kernel="gaussian", extra_eff
     comm = world()
     sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
     f = sim.fluid
-    f.vy[:f.n_owned] = U * np.sin(k * f.x[:f.n_owned])
+    f.vy[:f.n_owned] = amplitude * np.sin(k * f.x[:f.n_owned])
 
     def measure():
         n = f.n_owned
@@ -72,17 +72,19 @@ def main(argv=None):
     ap.add_argument("--h-over-dx", type=float, default=1.5)
     ap.add_argument("--t-end", type=float, default=3.0)
     ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian")
+    ap.add_argument("--amplitude", type=float, default=U, help=f"U in m/s (default {U:g})")
     ap.add_argument("--add-effects", nargs="+", default=[], choices=("density_filter",),
                     help="effects added to pressure and artificial viscosity")
     a = ap.parse_args(argv)
-    print("| alpha | h/dx | kernel, effects | t_end (s) | nu (m^2/s) | nu / (alpha c_s h / 16) | largest log residual "
-          "| amplitude left |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| alpha | h/dx | kernel, effects | U (m/s) | t_end (s) | nu (m^2/s) | nu / (alpha c_s h / 16) "
+          "| largest log residual | amplitude left |")
+    print("|---|---|---|---|---|---|---|---|---|")
     what = ", ".join([a.kernel] + a.add_effects)
     for alpha in a.alpha:
         nu, ratio, res, left = decay(*shear_wave(alpha, a.h_over_dx, a.t_end, kernel=a.kernel,
-                                                 extra_effects=a.add_effects))
-        print(f"| {alpha:g} | {a.h_over_dx:g} | {what} | {a.t_end:g} | {nu:.4g} | {ratio:.3f} | {res:.3f} | {left:.3f} |")
+                                                 extra_effects=a.add_effects, amplitude=a.amplitude))
+        print(f"| {alpha:g} | {a.h_over_dx:g} | {what} | {a.amplitude:g} | {a.t_end:g} | {nu:.4g} | {ratio:.3f} "
+              f"| {res:.3f} | {left:.3f} |")
     return 0
 
 
