@@ -221,7 +221,8 @@ def band(folder, x0, x1, last=2):
     metre (depth), the mean velocity, k_b (fluid particles within r0 of the
     bed x dx^2 / r0), the band's r.m.s. speed v_b and mean height z_b, its
     deficit (V - v_b) / v*, D_a, and the balance C_rough k_b <v_b^2> / (g H S0),
-    which is 1 in steady uniform flow (E7 with E17; mpisph.calibration)."""
+    which is 1 in steady uniform flow (E7 with E17; mpisph.calibration);
+    on a level bed (no slope) those two are NaN."""
     folder = Path(folder)
     try:
         with h5py.File(folder / "profiles.h5", "r") as h:
@@ -241,11 +242,13 @@ def band(folder, x0, x1, last=2):
                 depth = water.sum() * dx * dx / (x1 - x0)
                 v, v_b2 = float(vx[water].mean()), float(np.mean(vx[inside] ** 2 + vy[inside] ** 2))
                 k_b = inside.sum() * dx * dx / (r0 * (x1 - x0))
-                us = float(cal.shear_velocity(depth, s0, g))
+                pull = g * depth * s0                    # zero on a level bed (water at rest)
+                us = math.sqrt(pull)
                 out.append(dict(time=float(p.attrs["time_s"]), depth=depth, velocity=v, k_b=k_b,
                                 v_b=math.sqrt(v_b2), z_b=float(y[inside].mean()),
-                                deficit=(v - math.sqrt(v_b2)) / us, d_a=dx / depth,
-                                balance=c * k_b * v_b2 / (g * depth * s0), c_rough=c, dx=dx, slope=s0))
+                                deficit=(v - math.sqrt(v_b2)) / us if us > 0 else math.nan, d_a=dx / depth,
+                                balance=c * k_b * v_b2 / pull if pull > 0 else math.nan, c_rough=c, dx=dx,
+                                slope=s0))
     except (OSError, KeyError, ValueError) as exc:
         raise AnalysisError(f"{folder} holds no readable profiles.h5 and snapshots.h5 ({exc})") from None
     if not out:

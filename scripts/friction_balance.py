@@ -8,8 +8,9 @@ model's own relation"), measured and checked from the run tables in docs/.
 --band reads a run's snapshots instead (any run over a straight bed at
 y = 0, a channel too; mpisph.analysis.band) and prints, per snapshot of the
 last ``--last``, over X0 <= x < X1: the area of water per metre H, the mean
-velocity V, k_b, the band's r.m.s. speed v_b, Delta, and the balance
-C_rough k_b <v_b^2> / (g H S0), which is 1 in steady uniform flow.
+velocity V, k_b and the band's mean height z_b, its r.m.s. speed v_b,
+Delta, and the balance C_rough k_b <v_b^2> / (g H S0), which is 1 in steady
+uniform flow (NaN, with Delta, on a level bed).
 
 1. k_b, the friction band's rows: the mean of band/m x dx over the nine
    reaches of docs/alpha_law.csv (KB_RUNS) that ran the calibrated model at
@@ -224,7 +225,7 @@ def print_bands(specs, last):
         print(f"{folder}, {x0} <= x < {x1} m:")
         for b in band(folder, float(x0), float(x1), last):
             print(f"  t {b['time']:7.1f} s  H {b['depth']:.4f} m  V {b['velocity']:.3f} m/s  D_a {b['d_a']:.3f}  "
-                  f"k_b {b['k_b']:.3f}  v_b {b['v_b']:.3f} m/s  Delta {b['deficit']:.2f}  balance {b['balance']:.3f}")
+                  f"k_b {b['k_b']:.3f}  z_b {b['z_b']:.3f} m  v_b {b['v_b']:.3f} m/s  Delta {b['deficit']:.2f}  balance {b['balance']:.3f}")
 
 
 def main(argv=None):

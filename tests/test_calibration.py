@@ -195,6 +195,23 @@ def test_band_of_a_run_by_hand(tmp_path):
     assert b["deficit"] == pytest.approx((b["velocity"] - 2.0) / math.sqrt(g * depth * s0), rel=1e-9)
     assert b["balance"] == pytest.approx(c * 1.5 * 4.0 / (g * depth * s0), rel=1e-9)
     assert b["d_a"] == pytest.approx(dx / depth, rel=1e-12)
+    assert b["z_b"] == pytest.approx((80 * 0.05 + 40 * 0.09) / 120, rel=1e-12)
+
+
+def test_band_of_water_at_rest_on_a_level_bed(tmp_path):
+    """No slope: the band's rows and height are measured, the deficit and
+    the balance (per v* and per pull, both zero) are NaN, not an error."""
+    import json
+    import h5py
+    from mpisph.analysis import band
+    write_band_run(tmp_path)
+    with h5py.File(tmp_path / "profiles.h5", "r+") as h:
+        sc = json.loads(h.attrs["scene_json"])
+        sc["physics"]["gravity_m_s2"] = [0.0, -9.81]
+        h.attrs["scene_json"] = json.dumps(sc)
+    (b,) = band(tmp_path, 0.0, BAND_RUN["length"])
+    assert b["k_b"] == pytest.approx(1.5, rel=1e-12) and b["slope"] == 0.0
+    assert math.isnan(b["deficit"]) and math.isnan(b["balance"])
 
 
 def test_band_constants_are_the_measured_ones():
