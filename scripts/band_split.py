@@ -30,7 +30,6 @@ k_b, and the reach's mid-depth eddy viscosity over E4's own, alpha c_s h /
 below the layers it was fitted on: an extrapolation, as E24 is.
 """
 import argparse
-import csv
 import math
 import sys
 from pathlib import Path
@@ -39,19 +38,18 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
 
 from mpisph import analysis  # noqa: E402
 from mpisph import calibration as cal  # noqa: E402
-
-TABLE1 = ROOT / "cases" / "reference" / "table1_calibration.csv"
+import table1  # noqa: E402
 
 
 def paper_row(c_rough, q):
-    with open(TABLE1) as fh:
-        for r in csv.DictReader(fh):
-            if math.isclose(float(r["c_rough"]), c_rough) and math.isclose(float(r["q_m2s"]), q):
-                return {k: float(v) for k, v in r.items()}
-    raise analysis.AnalysisError(f"no row C_rough {c_rough:g}, q {q:g} in {TABLE1}")
+    for r in table1.read_table(1):
+        if math.isclose(r["c_rough"], c_rough) and math.isclose(r["q_m2s"], q):
+            return r
+    raise analysis.AnalysisError(f"no row C_rough {c_rough:g}, q {q:g} in {table1.TABLES[1]}")
 
 
 def split(h_s, v_s, vb_s, z_b, paper, slope, g=cal.G):
