@@ -63,6 +63,19 @@ def wait_mode(comm):
     return mode
 
 
+def node_crowding(comm, threads):
+    """(workers, cores) of the most crowded node: the ranks of ``comm`` on it
+    times ``threads`` each, against the cores its first rank may use
+    (``os.sched_getaffinity``).  Collective over ``comm``; every rank gets
+    the same answer.  ``workers > cores`` means numba's threads and the ranks
+    take turns on the cores (SETUP-NOTES.md: many times slower).
+    """
+    local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    mine = (local.size * threads, len(os.sched_getaffinity(0)))
+    local.Free()
+    return max(comm.allgather(mine), key=lambda wc: wc[0] - wc[1])
+
+
 # seconds between writing the error and MPI_Abort: the launcher's proxies
 # forward each rank's stderr asynchronously, and an abort from the rank that
 # failed first tore down the others' (and its own) unforwarded message once

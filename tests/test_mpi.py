@@ -5,7 +5,7 @@ import time
 import numpy as np
 import pytest
 
-from conftest import CASES, ROOT, mpirun
+from conftest import CASES, ROOT, mpirun, timed_run
 
 SCRIPT = ROOT / "tests" / "mpi" / "run_state.py"
 DAM = ["particles.dx_m=0.0125", "walls.dxc_m=0.005"]
@@ -182,3 +182,22 @@ def test_a_run_reads_no_memory_it_did_not_write(tmp_path):
         r = mpirun(n, [SCRIPT, scene, 2000, tmp_path / "perturbed.npz"], env={"MALLOC_PERTURB_": "165"})
         assert r.returncode == 0, r.stdout + r.stderr
         assert_same(plain, np.load(tmp_path / "perturbed.npz"))
+
+
+def test_more_threads_than_cores_is_warned_about(tmp_path):
+    """`mpisph run` warns on stderr when ranks x numba threads exceed the
+    cores the process may use (here one core, two threads), and stays
+    silent when they fit (one core, one thread); the run succeeds either way."""
+    import sys
+    one_core = min(os.sched_getaffinity(0))
+    scene = ROOT / "tests" / "channel_tiny.toml"
+    err = {}
+    for threads in (1, 2):
+        r = timed_run([sys.executable, "-m", "mpisph", "run", scene, "--out", tmp_path / f"t{threads}",
+                       "--stop-after-steps", "3"], 240, f"mpisph run, {threads} thread(s) on one core", cwd=ROOT,
+                      env=dict(os.environ, NUMBA_NUM_THREADS=str(threads)),
+                      preexec_fn=lambda: os.sched_setaffinity(0, {one_core}))
+        assert r.returncode == 0, r.stdout + r.stderr
+        err[threads] = r.stderr
+    assert "1 rank(s) x 2 numba thread(s) on a node with 1 core(s)" in err[2], err[2]
+    assert "warning" not in err[1], err[1]
