@@ -48,7 +48,9 @@ def run_reach(scene_text, folder, comm, log, extensions=3):
     from . import output
     from .scene import from_dict
     from .simulation import Simulation
+    from .launch import warn_crowding
     scene = from_dict(tomllib.loads(scene_text), str(folder / "scene.toml"))
+    warn_crowding(comm)
     if comm.rank == 0:
         output.prepare_folder(folder, True)
         (folder / "scene.toml").write_text(scene_text)

@@ -15,6 +15,7 @@ import sys
 import time
 
 from . import __version__
+from .launch import warn_crowding
 from .scene import SceneError, load
 
 
@@ -255,7 +256,7 @@ def run(scene, args):
             print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
                   f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
                   flush=True)
-        _warn_crowding(comm)
+        warn_crowding(comm)
         from .guard import BlowUp
         try:
             last = sim.run()
@@ -291,18 +292,6 @@ def run(scene, args):
 def _threads():
     import numba
     return numba.get_num_threads()
-
-
-def _warn_crowding(comm):
-    """Warn (rank 0, stderr) when a node runs more threads than it has cores."""
-    from decomposition.comm import node_crowding
-    threads = _threads()
-    workers, cores = node_crowding(comm, threads)
-    if workers > cores and comm.rank == 0:
-        sys.stderr.write(f"mpisph: warning: {workers // threads} rank(s) x {threads} numba thread(s) on a node "
-                         f"with {cores} core(s): they take turns on the cores and the run slows down; "
-                         f"set NUMBA_NUM_THREADS so that ranks x threads <= {cores}\n")
-        sys.stderr.flush()
 
 
 def warmup():

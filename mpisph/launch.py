@@ -16,3 +16,19 @@ def mpiexec():
     """Path of the MPI launcher to use (see the module docstring)."""
     venv = Path(sys.executable).parent / "mpiexec"
     return str(venv) if venv.exists() else "mpiexec"
+
+
+def warn_crowding(comm, stream=None):
+    """Warn on rank 0 (stderr) when a node of ``comm`` runs more threads
+    (ranks on it x numba's threads) than the cores it may use.  Collective.
+    It sees this job only: another job beside it goes uncounted."""
+    import numba
+    from decomposition.comm import node_crowding
+    threads = numba.get_num_threads()
+    workers, cores = node_crowding(comm, threads)
+    if workers > cores and comm.rank == 0:
+        stream = stream or sys.stderr
+        stream.write(f"mpisph: warning: {workers // threads} rank(s) x {threads} numba thread(s) on a node "
+                     f"with {cores} core(s): they take turns on the cores and the run slows down; "
+                     f"set NUMBA_NUM_THREADS so that ranks x threads <= {cores}\n")
+        stream.flush()
