@@ -68,7 +68,7 @@ def node_crowding(comm, threads):
     times ``threads`` each, against the cores its first rank may use
     (``os.sched_getaffinity``).  Collective over ``comm``; every rank gets
     the same answer.  ``workers > cores`` means numba's threads and the ranks
-    take turns on the cores (SETUP-NOTES.md: many times slower).
+    take turns on the cores (docs/testing.md measures what that costs).
     """
     local = comm.Split_type(MPI.COMM_TYPE_SHARED)
     mine = (local.size * threads, len(os.sched_getaffinity(0)))

@@ -18,7 +18,7 @@ def mpiexec():
     return str(venv) if venv.exists() else "mpiexec"
 
 
-def warn_crowding(comm, stream=None):
+def warn_crowding(comm):
     """Warn on rank 0 (stderr) when a node of ``comm`` runs more threads
     (ranks on it x numba's threads) than the cores it may use.  Collective.
     It sees this job only: another job beside it goes uncounted."""
@@ -27,8 +27,7 @@ def warn_crowding(comm, stream=None):
     threads = numba.get_num_threads()
     workers, cores = node_crowding(comm, threads)
     if workers > cores and comm.rank == 0:
-        stream = stream or sys.stderr
-        stream.write(f"mpisph: warning: {workers // threads} rank(s) x {threads} numba thread(s) on a node "
-                     f"with {cores} core(s): they take turns on the cores and the run slows down; "
-                     f"set NUMBA_NUM_THREADS so that ranks x threads <= {cores}\n")
-        stream.flush()
+        sys.stderr.write(f"mpisph: warning: {workers // threads} rank(s) x {threads} numba thread(s) on a node "
+                         f"with {cores} core(s): they take turns on the cores and the run slows down; "
+                         f"set NUMBA_NUM_THREADS so that ranks x threads <= {cores}\n")
+        sys.stderr.flush()
