@@ -88,8 +88,10 @@ def main(argv=None):
     ap.add_argument("--relaxations", type=float, default=4.0, help="run length in units of V / (2 g S0)")
     ap.add_argument("--alpha", type=float, help="run every row at this alpha (an experiment on the model, "
                     "not a row of the table; the paper's alpha is still the reference)")
-    ap.add_argument("--add-effects", nargs="+", default=[], choices=("density_filter", "hydrostatic_reinit"),
-                    help="effects added to every reach (the paper's pressure regularisation)")
+    ap.add_argument("--add-effects", nargs="+", default=[],
+                    choices=("density_filter", "hydrostatic_reinit", "wall_pressure"),
+                    help="effects added to every reach (the first two: the paper's pressure regularisation; "
+                    "wall_pressure: the wall's missing pressure term, not the paper's)")
     ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V")
     ap.add_argument("--friction-count", choices=("particle", "pair"), default="particle",
                     help="E17 once per fluid particle near a wall, or once per wall particle within r0")

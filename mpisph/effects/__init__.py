@@ -24,10 +24,12 @@ from .outflow import Outflow
 from .gravity import Gravity
 from .lennard_jones import LennardJonesWalls
 from .pressure import Pressure
+from .wall_pressure import WallPressure
 from .viscosity import ArtificialViscosity
 
 EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, Friction,
-                                       DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping)}
+                                       DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping,
+                                       WallPressure)}
 
 
 def build(scene, fuse=True):

@@ -7,6 +7,7 @@ the same wall neighbours (the step's fluid-wall list, kernels.neighbours):
 import math
 
 from ..jit import pjit, prange
+from . import smoothing
 
 
 @pjit
@@ -83,3 +84,45 @@ def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
             fr_y += mass[i] * f_y
             touching += 1
     return lj_x, lj_y, fr_x, fr_y, touching
+
+
+@pjit
+def wall_pressure(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, p, rho, mass, h, kernel, length,
+                  drho, ax, ay):
+    """Add the pressure term of E2 that the fluid beyond a wall would give,
+    to (ax, ay) of the owned particles ``near[:n_near]`` (not the paper's
+    method: an option, mpisph.effects.wall_pressure says why).
+
+    E2's pressure sum over a fluid that filled the wall's far side with
+    particle a's own p_a and rho_a is, by the divergence theorem,
+    (2 p_a / rho_a) times the line integral of W along the wall, along the
+    wall's unit normal (into the fluid).  The integral is taken over the wall
+    particles, each standing for ``length`` of wall: sum_w W(r_aw) length n_w.
+    E1's sum over the same fluid, mirrored (its velocity v_a - 2 (v_a.n) n,
+    the wall at rest), adds -2 rho_a (v_a.n) sum_w W(r_aw) length to drho_a,
+    so a particle that moves toward the wall is compressed as by a fluid.
+
+    Returns the force (x, y) on these particles (N per metre of width).
+    """
+    tot_x = 0.0
+    tot_y = 0.0
+    for s in prange(n_near):
+        i = near[s]
+        sx = 0.0
+        sy = 0.0
+        sw = 0.0
+        for m in range(start[s], start[s + 1]):
+            j = wnbr[m]
+            dxw = x[i] - wx[j]
+            dyw = y[i] - wy[j]
+            wv = smoothing.w(math.sqrt(dxw * dxw + dyw * dyw), h, kernel)
+            sx += wv * wnx[j]
+            sy += wv * wny[j]
+            sw += wv * (vx[i] * wnx[j] + vy[i] * wny[j])
+        drho[i] -= 2.0 * rho[i] * length * sw
+        k = 2.0 * p[i] / rho[i] * length
+        ax[i] += k * sx
+        ay[i] += k * sy
+        tot_x += mass[i] * k * sx
+        tot_y += mass[i] * k * sy
+    return tot_x, tot_y
