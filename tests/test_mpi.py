@@ -90,6 +90,17 @@ def test_periodic_channel_two_ranks_equal_one_rank(tmp_path):
     assert one["x"].min() >= 0.0 and one["x"].max() < 4.0
 
 
+def test_wall_pressure_two_ranks_equal_one_rank(tmp_path):
+    """The wall's missing pressure term reads wall particles up to 3h away,
+    beyond E6's r0: across rank faces too, the same state as on one rank."""
+    opts = ("add_effect=wall_pressure",)
+    one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, *opts)
+    two = state(tmp_path, 2, CASES / "periodic_channel_small.toml", 300, "rebalance_every=10", *opts)
+    assert_same(one, two)
+    plain = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, tag="plain")
+    assert not np.array_equal(one["y"], plain["y"])       # the term acted
+
+
 def test_too_thin_halo_is_caught(tmp_path):
     one = state(tmp_path, 1, CASES / "dam_break.toml", 150, *DAM)
     thin = state(tmp_path, 2, CASES / "dam_break.toml", 150, *DAM, "halo_scale=0.5", tag="thin")

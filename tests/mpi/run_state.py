@@ -3,7 +3,7 @@
 Usage: mpiexec -n N python -m mpi4py tests/mpi/run_state.py SCENE STEPS OUT.npz [key=value ...]
 
 key=value overrides scene parameters (section.key=value; "periodic" sets
-domain.periodic_x).  Rank 0 writes the particles sorted by global id, the
+domain.periodic_x; add_effect=NAME appends an effect).  Rank 0 writes the particles sorted by global id, the
 time, dt history and the slab edges seen, for comparison between rank counts.
 """
 import sys
@@ -24,6 +24,9 @@ def main():
         k, v = kv.split("=")
         if k in ("rebalance_every", "rebalance_threshold", "halo_scale", "fail_at_step", "skew"):
             opts[k] = float(v)
+            continue
+        if k == "add_effect":
+            scene.effects.append(v)
             continue
         sec, key = k.split(".")
         targets = scene.fluid if sec == "fluid" else [getattr(scene, sec)]
