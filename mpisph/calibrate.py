@@ -40,9 +40,22 @@ def reach_design(n, slope, dx, alpha, q=None, depth=None):
     return d
 
 
-def run_reach(scene_text, folder, comm, log, extensions=3):
+def jitter(sim, amplitude, seed=0):
+    """Move the owned particles by offsets uniform in [-amplitude, amplitude]
+    per axis, drawn for every global id (the same offsets on any rank count),
+    and have the next step rebuild the halo and lists."""
+    f, n = sim.fluid, sim.fluid.n_owned
+    offsets = np.random.default_rng(seed).uniform(-amplitude, amplitude, (sim.n_global, 2))
+    ids = f.id[:n].astype(np.int64)
+    f.x[:n] += offsets[ids, 0]
+    f.y[:n] += offsets[ids, 1]
+    sim.stepper.force_rebuild()
+
+
+def run_reach(scene_text, folder, comm, log, extensions=3, prepare=None):
     """Run a trial reach and analyse it (rank 0); while it is not yet steady,
     run on by half the planned time, at most ``extensions`` times.
+    ``prepare(sim)``, when given, acts on the simulation before its first step.
     Returns (wall seconds, analysis dict or None, error or None)."""
     from decomposition.comm import SlabDecomposition
     from . import output
@@ -57,6 +70,8 @@ def run_reach(scene_text, folder, comm, log, extensions=3):
         output.write_marker(folder, "running", scene=str(folder / "scene.toml"), ranks=comm.size)
     comm.Barrier()
     sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), folder, log=log)
+    if prepare is not None:
+        prepare(sim)
     t0 = time.perf_counter()
     t_end = scene.time.end_s
     for ext in range(extensions + 1):

@@ -45,16 +45,6 @@ def cut(path, x0, length):
     return out
 
 
-def jitter(sim, amplitude, seed=0):
-    """Move the owned particles by offsets uniform in [-amplitude, amplitude]
-    per axis, drawn for every global id (the same offsets on any rank count)."""
-    f, n = sim.fluid, sim.fluid.n_owned
-    offsets = np.random.default_rng(seed).uniform(-amplitude, amplitude, (sim.n_global, 2))
-    ids = f.id[:n].astype(np.int64)
-    f.x[:n] += offsets[ids, 0]
-    f.y[:n] += offsets[ids, 1]
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("checkpoint")
@@ -74,6 +64,7 @@ def main(argv=None):
     from decomposition.comm import SlabDecomposition, world
     from mpisph import design, output
     from mpisph.analysis import analyse
+    from mpisph.calibrate import jitter
     from mpisph.scene import from_dict
     from mpisph.simulation import Simulation
     comm = world()

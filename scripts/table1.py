@@ -73,9 +73,13 @@ def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **mod
     return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx, **model)
 
 
-def run_row(text, folder, comm):
-    from mpisph.calibrate import run_reach
-    return run_reach(text, folder, comm, None)
+def run_row(text, folder, comm, jitter_m=0.0, seed=0):
+    """Run a row's reach; with ``jitter_m`` > 0 its lattice start moved by
+    offsets up to that (m) per axis, drawn from ``seed`` (another
+    realisation of the same start)."""
+    from mpisph.calibrate import jitter, run_reach
+    prepare = (lambda sim: jitter(sim, jitter_m, seed)) if jitter_m > 0 else None
+    return run_reach(text, folder, comm, None, prepare=prepare)
 
 
 def main(argv=None):
@@ -97,6 +101,9 @@ def main(argv=None):
                     help="E17 once per fluid particle near a wall, or once per wall particle within r0")
     ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian",
                     help="smoothing kernel of every reach (wendland_c2: support 2h instead of 3h)")
+    ap.add_argument("--jitter", type=float, default=0.0,
+                    help="move the lattice start by offsets up to this many dx per axis (another realisation)")
+    ap.add_argument("--seed", type=int, default=0, help="with --jitter: the offsets' random seed")
     ap.add_argument("--out", default="runs/table1")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--analyse-only", action="store_true", help="analyse existing runs, run nothing")
@@ -116,7 +123,7 @@ def main(argv=None):
                                extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
                                friction_count=a.friction_count, kernel=a.kernel)
             t0 = time.perf_counter()
-            run_row(text, folder, comm)
+            run_row(text, folder, comm, a.jitter * a.dx, a.seed)
             wall = time.perf_counter() - t0
         res = err = None
         if comm.rank == 0:

@@ -26,16 +26,25 @@ def test_cut_selects_the_window_and_moves_it_to_zero(tmp_path):
 
 
 def test_jitter_is_bounded_and_follows_the_particle_id():
+    """mpisph.calibrate.jitter, the start of reach_from_run.py's and
+    table1.py's --jitter."""
     from types import SimpleNamespace
+
+    from mpisph.calibrate import jitter
+    rebuilt = []
 
     def lattice(order):
         ids = np.array(order, np.int64)
         f = SimpleNamespace(n_owned=len(ids), id=ids, x=ids * 0.1, y=np.full(len(ids), 0.1))
-        return SimpleNamespace(fluid=f, n_global=6)
+        return SimpleNamespace(fluid=f, n_global=6, stepper=SimpleNamespace(force_rebuild=lambda: rebuilt.append(1)))
     a, b = lattice([0, 1, 2, 3, 4, 5]), lattice([4, 2, 0])      # all particles, and one rank's share
-    reach_from_run.jitter(a, 0.025)
-    reach_from_run.jitter(b, 0.025)
+    jitter(a, 0.025)
+    jitter(b, 0.025)
+    assert len(rebuilt) == 2
     dx, dy = a.fluid.x - a.fluid.id * 0.1, a.fluid.y - 0.1
     assert np.all(np.abs(dx) <= 0.025) and np.all(np.abs(dy) <= 0.025) and np.ptp(dx) > 0.01
     # the same offsets for the same ids, whichever rank holds them
     assert np.array_equal(b.fluid.x, a.fluid.x[[4, 2, 0]]) and np.array_equal(b.fluid.y, a.fluid.y[[4, 2, 0]])
+    c = lattice([0, 1, 2, 3, 4, 5])
+    jitter(c, 0.025, seed=1)
+    assert not np.array_equal(c.fluid.x, a.fluid.x)         # another seed, other offsets
