@@ -1,7 +1,7 @@
 """Reproduce rows of the paper's Table 1 (and Table 2) with periodic reaches.
 
     .venv/bin/python scripts/table1.py --rows 0.004:2 0.008:20 ... [--table 1|2]
-        [--dx 0.1] [--h-over-dx 1.2] [--length 2] [--relaxations 4] [--out runs/table1]
+        [--dx 0.1] [--h-over-dx H] [--length L] [--relaxations R] [--out runs/table1]
         [--csv docs/table1.csv] [--md docs/table1.md] [--png docs/table1.png] [--analyse-only]
     mpiexec -n 2 .venv/bin/python -m mpi4py scripts/table1.py ...     (each reach on 2 ranks)
 
@@ -73,6 +73,17 @@ def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **mod
     return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx, **model)
 
 
+def protocol(q, length=None, relaxations=None):
+    """The reach length (m) and run length (relaxation times) of the tables'
+    runs (docs/table1.md): 8 m for q <= 2 and 4 m above, 4 relaxation times
+    and 3 from q = 20; a value given overrides its default."""
+    if length is None:
+        length = 8.0 if q <= 2 else 4.0
+    if relaxations is None:
+        relaxations = 3.0 if q >= 20 else 4.0
+    return length, relaxations
+
+
 def run_row(text, folder, comm, jitter_m=0.0, seed=0):
     """Run a row's reach; with ``jitter_m`` > 0 its lattice start moved by
     offsets up to that (m) per axis, drawn from ``seed`` (another
@@ -88,8 +99,10 @@ def main(argv=None):
     ap.add_argument("--table", type=int, choices=(1, 2), default=1)
     ap.add_argument("--dx", type=float, default=0.1)
     ap.add_argument("--h-over-dx", type=float, default=des.H_OVER_DX)
-    ap.add_argument("--length", type=float, default=2.0, help="reach length (m)")
-    ap.add_argument("--relaxations", type=float, default=4.0, help="run length in units of V / (2 g S0)")
+    ap.add_argument("--length", type=float, help="reach length (m); default the table's protocol: 8 m for "
+                    "q <= 2, 4 m above (docs/table1.md)")
+    ap.add_argument("--relaxations", type=float, help="run length in units of V / (2 g S0); default the "
+                    "table's protocol: 4, 3 for q >= 20")
     ap.add_argument("--alpha", type=float, help="run every row at this alpha (an experiment on the model, "
                     "not a row of the table; the paper's alpha is still the reference)")
     ap.add_argument("--add-effects", nargs="+", default=[],
@@ -119,7 +132,8 @@ def main(argv=None):
         folder = out / f"row_{tag}"
         wall = math.nan
         if not a.analyse_only:
-            text = reach_scene(row, a.dx, a.h_over_dx, a.length, a.relaxations, f"table{a.table}_{tag}", a.alpha,
+            length, relaxations = protocol(row["q_m2s"], a.length, a.relaxations)
+            text = reach_scene(row, a.dx, a.h_over_dx, length, relaxations, f"table{a.table}_{tag}", a.alpha,
                                extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
                                friction_count=a.friction_count, kernel=a.kernel)
             t0 = time.perf_counter()

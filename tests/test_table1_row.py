@@ -48,3 +48,15 @@ def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
     assert t1.summarise(rows) == ("4 rows, median |n error| 3.0 %, worst 8.0 %; median |H error| 1.8 %, worst 4.8 %; "
                                   "a/v* over the paper's: median 1.20, range 0.50-2.00, 1 of 3 within 30 %")
     assert t1.summarise([dict(error="x")]) == "1 rows, none analysed"
+
+
+def test_the_reach_defaults_are_the_tables_protocol():
+    """Without --length / --relaxations a row runs as docs/table1.md's table
+    did: 8 m reaches for q <= 2 and 4 m above, 4 relaxation times, 3 from
+    q = 20 (a 2 m reach of row 0.006:1 gives n 3 % higher than its 8 m
+    reach: docs/table1.md, "One reach per row")."""
+    t1 = script("table1")
+    assert t1.protocol(1.0) == (8.0, 4.0) and t1.protocol(2.0) == (8.0, 4.0)
+    assert t1.protocol(5.0) == (4.0, 4.0) and t1.protocol(10.0) == (4.0, 4.0)
+    assert t1.protocol(20.0) == (4.0, 3.0) and t1.protocol(40.0) == (4.0, 3.0)
+    assert t1.protocol(2.0, 2.0, 6.0) == (2.0, 6.0)
