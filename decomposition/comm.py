@@ -56,10 +56,8 @@ def wait_mode(comm):
     """
     mode = wait_setting()
     if mode == "auto":
-        local = comm.Split_type(MPI.COMM_TYPE_SHARED)
-        crowded = local.size > len(os.sched_getaffinity(0))
-        local.Free()
-        mode = "yield" if comm.allreduce(crowded, op=MPI.LOR) else "spin"
+        ranks, cores = node_crowding(comm, 1)
+        mode = "yield" if ranks > cores else "spin"
     return mode
 
 
