@@ -225,6 +225,12 @@ def balance_step(c_rough, velocity, target_velocity, depth, slope, k_b=BAND_ROWS
     return c_rough * (v_b / v_new) ** 2 if v_new > 0 else math.nan
 
 
+# The Manning bed (mpisph.effects.manning) takes the target's n as its
+# coefficient: its stress is E8's, so no relation stands between them
+# (docs/channels.md measures what the flow then gives).
+MANNING_IN_OVER_N = 1.0
+
+
 def design(q, n, slope, alpha=None, dx=None, c_e=C_E, g=G):
     """Everything ``mpisph design`` prints, as a dict.
 
@@ -253,4 +259,4 @@ def design(q, n, slope, alpha=None, dx=None, c_e=C_E, g=G):
     return dict(q=q, n=n, slope=slope, depth=depth, velocity=velocity, froude=velocity / math.sqrt(g * depth),
                 alpha=float(alpha), dx=float(dx), d_a=float(d_a), similarity=float(similarity_number(alpha, d_a)),
                 u_star=u_star, ks=ks, a=a, b=b, c_e=c_e, c_rough=c_rough, c_rough_from=source,
-                c_rough_e31=e31, c_rough_balance=balance)
+                c_rough_e31=e31, c_rough_balance=balance, manning_in=MANNING_IN_OVER_N * n)

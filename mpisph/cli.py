@@ -53,6 +53,13 @@ def _parser():
     d.add_argument("--scene-kind", choices=("periodic", "channel"), default="periodic",
                    help="the scene to write: a periodic reach (default) or a channel with inflow and outflow")
     d.add_argument("--scene-length", type=float, metavar="L", help="length of the written scene (m)")
+    d.add_argument("--model", choices=("manning", "paper"), default="manning",
+                   help="the bed of the written scene: the Manning bed at the target's n (default; "
+                        "mpisph.effects.manning), or the paper's E17 friction wall at the printed C_rough")
+    d.add_argument("--inflow-depth-ratio", type=float, default=1.0, metavar="R",
+                   help="a channel scene is fed at R times the normal depth (default 1; 0.8-0.85 lets the "
+                        "channel find its own depth)")
+    d.add_argument("--scene-end", type=float, metavar="S", help="simulated time of the written scene (s)")
     k = sub.add_parser("calibrate", help="find C_rough for a target Manning n by short periodic-reach runs")
     k.add_argument("--manning", type=float, required=True, metavar="N", help="target Manning n")
     k.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
@@ -133,6 +140,10 @@ def design(args):
         return _fail(f"--dx must be > 0 (got {args.dx})")
     if args.alpha is not None and not args.alpha >= 0:
         return _fail(f"--alpha must be >= 0 (got {args.alpha})")
+    if not 0.2 <= args.inflow_depth_ratio <= 5:
+        return _fail(f"--inflow-depth-ratio must lie in [0.2, 5] (got {args.inflow_depth_ratio})")
+    if args.scene_end is not None and not args.scene_end > 0:
+        return _fail(f"--scene-end must be > 0 (got {args.scene_end})")
     d = cal.design(args.discharge, args.manning, args.slope, alpha=args.alpha, dx=args.dx)
     if args.dx is None:
         # E30's dx to 3 significant figures, and everything recomputed with it
@@ -144,7 +155,8 @@ def design(args):
     print(des.report(d, args.lengths))
     if args.write_scene:
         from pathlib import Path
-        text = des.scene_text(d, args.scene_kind, args.scene_length)
+        text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
+                              inflow_ratio=args.inflow_depth_ratio)
         path = Path(args.write_scene)
         try:
             load_check = path.with_suffix(path.suffix + ".tmp")
@@ -301,14 +313,16 @@ def warmup():
     from decomposition.comm import SlabDecomposition, world
     from .effects import EFFECTS
     t0 = time.perf_counter()
-    for kernel in ("gaussian", "wendland_c2"):
+    paper = [e for e in EFFECTS if e != "manning_friction"]         # one bed model at a time
+    manning = [e for e in EFFECTS if e != "friction"]
+    for kernel, effects in (("gaussian", paper), ("wendland_c2", paper), ("gaussian", manning)):
         scene = from_dict({
-            "effects": list(EFFECTS),
+            "effects": effects,
             "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
             "particles": {"dx_m": 0.1, "kernel": kernel},
             "physics": {"max_speed_m_s": 2.5},          # the default inflow (q = 1 through 0.5 m) runs at 2 m/s
-            "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04},
-            "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45}],
+            "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04, "manning_n": 0.02},
+            "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45, "vx_m_s": 1.0}],
             "time": {"end_s": 0.001},
         }, "<warmup>")
         comm = world()

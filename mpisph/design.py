@@ -118,7 +118,8 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f"# Written by mpisph design: q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}.",
         f"#   Normal depth {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s (E8); dx = {d['dx']:.4g} m "
         f"(D_a = {d['d_a']:.3g}), alpha = {d['alpha']:.4g} (E30 number {d['similarity']:.3g}); "
-        f"C_rough = {d['c_rough']:.4g} ({source(d)}).",
+        + (f"the Manning bed at n = {d['manning_in']:.4g}." if model.get("bed_model") == "manning"
+           else f"C_rough = {d['c_rough']:.4g} ({source(d)})."),
         f"# {info}, {e['n_fluid']} fluid particles, {e['steps']} steps.",
         f"# Expected run time: about {hours:.2g} h on 1 core, {hours / SPEEDUP_2RANKS:.2g} h on 2 ranks "
         f"(mpisph check).",
@@ -127,7 +128,8 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
-               extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian"):
+               extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian",
+               bed_model="paper", inflow_ratio=1.0):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
@@ -135,14 +137,19 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
     c_s = factor x max_speed (max_speed = SPEED_MARGIN x V), ``friction_count``
     is walls.friction_count (E17 once per particle, or once per wall pair),
-    ``kernel`` is particles.kernel."""
+    ``kernel`` is particles.kernel; ``bed_model`` "paper" is E17 with the
+    design's C_rough, "manning" the Manning bed (mpisph.effects.manning) with
+    the design's ``manning_in``; a channel is fed at ``inflow_ratio`` times
+    the normal depth (whole particle rows), and checkpoints every eighth of
+    its run."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
     rows = max(1, round(depth / dx))
     top = 0.5 * dx + rows * dx
-    v_max = SPEED_MARGIN * v
     periodic = kind == "periodic"
+    rows_in = max(1, round(inflow_ratio * depth / dx))
+    v_max = SPEED_MARGIN * (v if periodic else max(v, d["q"] / (rows_in * dx)))
     if length_m is None:
         length_m = max(10.0, 4.0 * depth) if periodic else 400.0
     cols = max(1, round(length_m / dx))
@@ -151,7 +158,9 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         end_s = 4.0 * v / (2 * 9.81 * d["slope"]) if periodic else 2.0 * length_m / v
     name = name or (f"{'reach' if periodic else 'channel'}_q{d['q']:g}_n{d['n']:g}")
     info = f"{'Periodic reach' if periodic else 'Channel'} {length_m:g} m long, {end_s:.0f} s simulated"
-    effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls", "friction"]
+    manning = bed_model == "manning"
+    effects = ["pressure", "artificial_viscosity", "gravity", "lennard_jones_walls",
+               "manning_friction" if manning else "friction"]
     if not periodic:
         effects += ["inflow", "outflow"]
     effects += [e for e in extra_effects if e not in effects]
@@ -172,8 +181,9 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         "[physics]", f"gravity_m_s2 = [{gx:.7g}, {gy:.8g}]", f"alpha = {d['alpha']:.6g}",
         f"max_speed_m_s = {v_max:.4g}", f"sound_speed_factor = {sound_speed_factor:g}",
         "",
-        "[walls]", f"dxc_m = {0.4 * dx:.6g}", "d0_m2_s2 = 10.0", f"c_rough = {d['c_rough']:.6g}",
-        *([f'friction_count = "{friction_count}"'] if friction_count != "particle" else []),
+        "[walls]", f"dxc_m = {0.4 * dx:.6g}", "d0_m2_s2 = 10.0",
+        f"manning_n = {d['manning_in']:.6g}" if manning else f"c_rough = {d['c_rough']:.6g}",
+        *([f'friction_count = "{friction_count}"'] if friction_count != "particle" and not manning else []),
         f"segments = [[{x0:g}, 0.0, {x1:g}, 0.0]]",
         "",
     ]
@@ -181,12 +191,13 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         body += ["[[fluid]]", "x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
                  f"y_max_m = {top:.6g}", f"vx_m_s = {v:.4g}", ""]
     else:
-        body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows * dx:.6g}",
+        body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * dx:.6g}",
                  "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}", "",
                  "[outflow]", f"x_m = {length_m:g}", ""]
     body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
              "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
              f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
              "[time]", f"end_s = {end_s:.4g}", "",
+             *([] if periodic else ["[checkpoint]", f"interval_s = {end_s / 8:.4g}", ""]),
              "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
     return "\n".join(body), info

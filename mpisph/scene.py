@@ -67,6 +67,7 @@ class Walls:
     segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
     c_rough: float = 0.0            # friction: E17 roughness coefficient C_rough (dimensionless)
     friction_count: str = "particle"  # friction: E17 once per fluid particle near a wall ("particle") or once per wall particle within r0 ("pair")
+    manning_n: float = 0.0          # manning_friction: the bed's Manning n (s m^-1/3): tau_b = rho g n^2 |U| U / H^(1/3)
 
 
 @dataclass
@@ -392,6 +393,7 @@ def validate(scene: Scene, path):
     if w.friction_count not in FRICTION_COUNTS:
         raise SceneError(path, "walls.friction_count",
                          f"unknown {w.friction_count!r}; allowed: {', '.join(FRICTION_COUNTS)}")
+    _validate_bed(scene, path)
     if "inflow" in effects:
         c = scene.inflow
         for key in ("discharge_m2s", "depth_m"):
@@ -509,3 +511,25 @@ def _validate_samplers(scene, path):
                 if not d.y_min_m <= s.y_min_m < s.y_max_m <= d.y_max_m:
                     raise SceneError(path, f"{where}.y_max_m", f"need domain.y_min_m <= y_min_m < y_max_m <= domain.y_max_m "
                                                                f"(got {s.y_min_m}, {s.y_max_m}; domain {d.y_min_m}, {d.y_max_m})")
+
+
+def _validate_bed(scene, path):
+    """The friction walls: one model at a time, the Manning bed's n, its
+    neighbours and its bed."""
+    effects, w = scene.effects, scene.walls
+    if "friction" in effects and "manning_friction" in effects:
+        raise SceneError(path, "effects", "names both 'friction' (the paper's E17, walls.c_rough) and "
+                                          "'manning_friction' (walls.manning_n): choose one bed model")
+    if w.manning_n < 0:
+        raise SceneError(path, "walls.manning_n", f"must be >= 0 (got {w.manning_n})")
+    if "manning_friction" not in effects:
+        return
+    for need, why in (("pressure", "reads the water column through the pressure effect's halo"),
+                      ("lennard_jones_walls", "acts on the band the bed's Lennard-Jones wall holds")):
+        if need not in effects:
+            raise SceneError(path, "effects", f"'manning_friction' {why}: add '{need}'")
+    from .effects.manning import UP_FACING, bed_segments
+    if len(bed_segments(w.segments)) == 0:
+        raise SceneError(path, "walls.segments", f"'manning_friction' needs a bed: a segment whose fluid side "
+                                                 f"faces up (unit normal y >= {UP_FACING}, the segment running "
+                                                 f"in +x with the fluid above it)")

@@ -85,6 +85,7 @@ class StageContext:
         self.cell_start = grid.cell_start
         self.order = np.zeros(0, np.int64)
         self.lists = lists
+        self.list_grid = grid  # the lists' grid (Stepper.set_bounds): ``order`` bins owned + halo in it
         self.t = 0.0          # time at the start of the current step
 
 
@@ -157,6 +158,7 @@ class Stepper:
         kgrid.bin_particles(self.walls.x, self.walls.y, self.walls.id, self.walls.n,
                             g.x0, g.y0, g.inv_cs, g.col0, g.nx, g.ny, self.wall_start, self.wall_order)
         self.ctx = StageContext(self.fluid, self.walls, self.grid, self.wall_start, self.wall_order, self.lists)
+        self.ctx.list_grid = self.list_grid
         self._stale = True
 
     def _tick(self, name, t0):

@@ -67,8 +67,10 @@ def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **mod
     alpha = row.get("alpha", 0.01) if alpha is None else alpha
     depth, q = row["depth_m"], row["q_m2s"]
     v = q / depth
-    d = dict(q=q, n=cal.manning_n(depth, v, S0), slope=S0, depth=depth, velocity=v, dx=dx, d_a=dx / depth,
-             alpha=alpha, similarity=cal.similarity_number(alpha, dx / depth), c_rough=row["c_rough"])
+    n = float(cal.manning_n(depth, v, S0))
+    d = dict(q=q, n=n, slope=S0, depth=depth, velocity=v, dx=dx, d_a=dx / depth,
+             alpha=alpha, similarity=cal.similarity_number(alpha, dx / depth), c_rough=row["c_rough"],
+             manning_in=n)
     end = relaxations * v / (2 * 9.81 * S0)
     return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx, **model)
 
@@ -114,6 +116,9 @@ def main(argv=None):
                     help="E17 once per fluid particle near a wall, or once per wall particle within r0")
     ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian",
                     help="smoothing kernel of every reach (wendland_c2: support 2h instead of 3h)")
+    ap.add_argument("--bed-model", choices=("paper", "manning"), default="paper",
+                    help="paper: E17 at the row's C_rough; manning: the Manning bed (mpisph.effects.manning) "
+                    "at the n of the row's H and q / H")
     ap.add_argument("--jitter", type=float, default=0.0,
                     help="move the lattice start by offsets up to this many dx per axis (another realisation)")
     ap.add_argument("--seed", type=int, default=0, help="with --jitter: the offsets' random seed")
@@ -135,7 +140,7 @@ def main(argv=None):
             length, relaxations = protocol(row["q_m2s"], a.length, a.relaxations)
             text = reach_scene(row, a.dx, a.h_over_dx, length, relaxations, f"table{a.table}_{tag}", a.alpha,
                                extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
-                               friction_count=a.friction_count, kernel=a.kernel)
+                               friction_count=a.friction_count, kernel=a.kernel, bed_model=a.bed_model)
             t0 = time.perf_counter()
             run_row(text, folder, comm, a.jitter * a.dx, a.seed)
             wall = time.perf_counter() - t0

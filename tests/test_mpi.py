@@ -101,6 +101,30 @@ def test_wall_pressure_two_ranks_equal_one_rank(tmp_path):
     assert not np.array_equal(one["y"], plain["y"])       # the term acted
 
 
+def test_manning_bed_two_ranks_equal_one_rank(tmp_path):
+    """The Manning bed reads the water column 2.7 h either side of each bed
+    point, across rank faces and the periodic wrap: the same state as on one
+    rank, with rebalancing; and it slows the reach the Lennard-Jones bed alone
+    would let accelerate."""
+    opts = ("add_effect=manning_friction", "walls.manning_n=0.03")
+    one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, *opts)
+    two = state(tmp_path, 2, CASES / "periodic_channel_small.toml", 300, "rebalance_every=10", *opts)
+    assert_same(one, two)
+    plain = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, tag="plain")
+    assert one["vx"].mean() < plain["vx"].mean() - 1e-3
+
+
+def test_manning_channel_two_ranks_equal_one_rank(tmp_path):
+    """A channel filling from its inlet with the Manning bed in place of E17:
+    rank 1 starts empty and receives the water; the same state as on one rank."""
+    scene = ROOT / "tests" / "channel_tiny.toml"
+    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02")
+    one = state(tmp_path, 1, scene, 1500, *opts)
+    two = state(tmp_path, 2, scene, 1500, "rebalance_every=20", *opts)
+    assert two["n_owned"][-1].min() > 0
+    assert_same(one, two)
+
+
 def test_too_thin_halo_is_caught(tmp_path):
     one = state(tmp_path, 1, CASES / "dam_break.toml", 150, *DAM)
     thin = state(tmp_path, 2, CASES / "dam_break.toml", 150, *DAM, "halo_scale=0.5", tag="thin")

@@ -23,13 +23,14 @@ from .inflow import Inflow
 from .outflow import Outflow
 from .gravity import Gravity
 from .lennard_jones import LennardJonesWalls
+from .manning import ManningFriction
 from .pressure import Pressure
 from .wall_pressure import WallPressure
 from .viscosity import ArtificialViscosity
 
 EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, Friction,
                                        DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping,
-                                       WallPressure)}
+                                       WallPressure, ManningFriction)}
 
 
 def build(scene, fuse=True):

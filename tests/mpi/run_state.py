@@ -3,7 +3,7 @@
 Usage: mpiexec -n N python -m mpi4py tests/mpi/run_state.py SCENE STEPS OUT.npz [key=value ...]
 
 key=value overrides scene parameters (section.key=value; "periodic" sets
-domain.periodic_x; add_effect=NAME appends an effect).  Rank 0 writes the particles sorted by global id, the
+domain.periodic_x; add_effect=NAME appends an effect, remove_effect=NAME drops one).  Rank 0 writes the particles sorted by global id, the
 time, dt history and the slab edges seen, for comparison between rank counts.
 """
 import sys
@@ -27,6 +27,9 @@ def main():
             continue
         if k == "add_effect":
             scene.effects.append(v)
+            continue
+        if k == "remove_effect":
+            scene.effects.remove(v)
             continue
         sec, key = k.split(".")
         targets = scene.fluid if sec == "fluid" else [getattr(scene, sec)]

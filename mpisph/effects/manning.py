@@ -1,0 +1,129 @@
+"""The Manning bed: a friction wall whose bed stress is Manning's (not the paper's E17).
+
+The paper's friction wall (mpisph.effects.friction, E17) gives each particle
+within r0 of the wall C_rough |v|^2 / r0, so the bed stress is C_rough
+times the band's mass times its mean v^2: it grows with how many particles
+happen to pack into the band next to the bed, and a fed channel packs
+another band than a periodic reach started from a lattice
+(docs/channels.md).  This effect fixes the stress per unit length of bed
+instead, from the water column above it:
+
+    tau_b = rho g n^2 |U| U / H^(1/3)     (E8 read as a stress, E7 with S_f)
+
+at each station of the bed (vertical strips one dx wide, kernels.bed),
+with H, U and rho the depth, depth-mean velocity and mean density of the
+water column there, and shares each station's force among the band's
+particles near it with weights that sum to one, so the band carries tau_b
+per unit length of bed whatever its count.  In steady uniform flow
+gravity's pull rho g H S0 then meets the Manning stress at S_f = S0: the
+flow's n is the n asked for, up to the Lennard-Jones wall's own share of
+the bed shear (docs/channels.md measures it).  The shallow-water models
+engineers calibrate (HEC-RAS 2D, TELEMAC-2D) close the bed the same way.
+
+Which walls: segments whose fluid side faces up (unit normal n_y >= 0.5,
+beds sloping up to 60 degrees); the columns are vertical, the stress acts
+along the bed under each band particle, per unit of horizontal length (on a
+bed sloping at theta that is cos(theta) of the stress per unit bed length:
+1.5 % at 10 degrees).  Other walls (a gate, a tank's sides) get none.  The
+band: fluid particles closer than r0 to a bed segment (E17's r0).  A
+station under water with no band particle near gives no force (``lost``
+counts them; a flowing band is dense).
+"""
+import math
+
+import numpy as np
+
+from ..kernels import bed as kbed
+from .base import Effect, ForceTally
+
+UP_FACING = 0.5     # a segment is a bed when its unit normal's y component is at least this
+
+
+def bed_segments(segments):
+    """The scene's up-facing wall segments, as an (k, 4) array."""
+    rows = []
+    for x0, y0, x1, y1 in segments:
+        length = math.hypot(x1 - x0, y1 - y0)
+        if (x1 - x0) / length >= UP_FACING:        # the fluid-side normal is (-(y1 - y0), x1 - x0) / length
+            rows.append((x0, y0, x1, y1))
+    return np.array(rows, float).reshape(-1, 4)
+
+
+class ManningFriction(Effect):
+    name = "manning_friction"
+    reads = ("x", "y", "vx", "vy", "rho", "mass")
+    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
+    writes = ("ax", "ay")
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.n = scene.walls.manning_n
+        self.g = math.hypot(*scene.physics.gravity_m_s2)
+        d, dx = scene.domain, scene.particles.dx_m
+        self.x_min = d.x_min_m
+        self.period = d.x_max_m - d.x_min_m if d.periodic_x else 0.0
+        # stations every dx (a whole number of them in a periodic box, so that their grid is periodic too)
+        self.delta = self.period / max(1, round(self.period / dx)) if self.period else dx
+        self.band = scene.r0
+        self.min_depth = 0.01 * dx
+        self.segments = bed_segments(scene.walls.segments)
+        self.dist = self.tx = self.ty = self.vol = np.zeros(0)
+        self.tally = ForceTally()
+        self.touching = 0
+        self.lost = 0                 # stations under water with no band particle, last stage
+        self.decomp = None
+
+    def attach(self, sim):
+        self.decomp = sim.decomp
+
+    def radius(self):
+        # a band particle reads its stations within D, a station the particles within D of it;
+        # the halo adds a skin of a tenth of the radius, which particles may drift by
+        return 2.0 * self.delta / 0.9
+
+    def _stations(self, g):
+        """The global index of the first local station (at x_min + k0 D), and
+        the station arrays, covering the lists' grid."""
+        k0 = math.floor((g.x0 + g.col0 * g.cs - self.x_min) / self.delta) - 1
+        ns = int(math.ceil(g.nx * g.cs / self.delta)) + 3
+        if len(getattr(self, "s_vol", ())) != ns:
+            self.s_vol, self.s_mass, self.s_q, self.s_band, self.accel = (np.zeros(ns) for _ in range(5))
+        return k0
+
+    def rates(self, ctx):
+        f, g = ctx.fluid, ctx.list_grid
+        n = f.n_total
+        if len(self.dist) < f.capacity:
+            self.dist, self.tx, self.ty, self.vol = (np.zeros(f.capacity) for _ in range(4))
+        kbed.bed_distance(n, f.x, f.y, self.segments, self.x_min, self.period, self.dist, self.tx, self.ty)
+        np.divide(f.mass[:n], f.rho[:n], out=self.vol[:n])
+        k0 = self._stations(g)
+        inv = 1.0 / self.delta
+        kbed.deposit(g.cell_start[-1], ctx.order, f.x, self.vol, f.mass, f.vx, f.vy, self.tx, self.ty, self.dist,
+                     self.band, self.x_min, k0, inv, self.s_vol, self.s_mass, self.s_q, self.s_band)
+        self.lost = kbed.station_forces(self.s_vol, self.s_mass, self.s_q, self.s_band, self.delta,
+                                        self.g * self.n * self.n, self.min_depth, self.accel)
+        fx, fy, count = kbed.band_forces(f.n_owned, f.x, f.mass, self.dist, self.band, self.tx, self.ty, self.x_min,
+                                         k0, inv, self.accel, f.ax, f.ay)
+        self.tally.add_stage(fx, fy)
+        self.touching = count
+
+    def end_step(self, stepper):
+        self.tally.close_step(stepper.dt)
+
+    def counters(self):
+        """As the paper's friction wall's (mpisph.effects.friction): the bed
+        force of the last stage and its impulse since the start, summed over
+        the ranks (collective); profiles.h5 records the impulse as
+        ``impulse/friction_x``."""
+        t = self.tally
+        if self.decomp is None:
+            return {}
+        s = self.decomp.sum([t.last[0], t.last[1], t.impulse[0], t.impulse[1], self.touching])
+        return {"friction_force_x_N_m": float(s[0]), "friction_force_y_N_m": float(s[1]),
+                "friction_impulse_x_N_s_m": float(s[2]), "friction_impulse_y_N_s_m": float(s[3]),
+                "friction_particles": int(s[4])}
+
+    @property
+    def impulse(self):
+        return self.tally.impulse

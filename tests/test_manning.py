@@ -1,0 +1,161 @@
+"""The Manning bed (mpisph.effects.manning, kernels.bed): its geometry, its
+stress per unit length of bed against E8, and that the stress does not
+depend on how many particles sit in the band."""
+import math
+
+import numpy as np
+import pytest
+
+from mpisph.effects.manning import bed_segments
+from mpisph.kernels import bed as kbed
+from mpisph.kernels import grid as kgrid
+from mpisph.scene import SceneError, from_dict
+
+G = 9.81
+
+
+def test_bed_distance_and_tangent_segments_and_periodic_wrap():
+    seg = np.array([[0.0, 0.0, 10.0, 0.0], [10.0, 0.0, 20.0, 1.0]])
+    x = np.array([5.0, 15.0, -0.3, 25.0, 10.0])
+    y = np.array([0.3, 2.0, 0.4, 0.5, 0.0])
+    d, tx, ty = np.zeros(5), np.zeros(5), np.zeros(5)
+    kbed.bed_distance(5, x, y, seg, 0.0, 0.0, d, tx, ty)
+    c = 10.0 / math.sqrt(101.0)          # the slope's cosine: the line y = (x - 10) / 10
+    # above the first segment; above the slope; beyond the ends: to the ends
+    assert d[0] == pytest.approx(0.3) and (tx[0], ty[0]) == (1.0, 0.0)
+    assert d[1] == pytest.approx(1.5 * c) and (tx[1], ty[1]) == (pytest.approx(c), pytest.approx(0.1 * c))
+    assert d[2] == pytest.approx(math.hypot(0.3, 0.4))
+    assert d[3] == pytest.approx(math.hypot(5.0, 0.5))
+    assert d[4] == 0.0
+    # periodic over [0, 20): x = -0.3 is x = 19.7 (above the slope), x = 25 is x = 5
+    kbed.bed_distance(5, x, y, seg, 0.0, 20.0, d, tx, ty)
+    assert d[2] == pytest.approx(0.57 * c)
+    assert d[3] == pytest.approx(0.5)
+
+
+def test_bed_segments_are_the_up_facing_ones():
+    segs = [[0, 0, 10, 0], [10, 0, 10, 2], [10, 2, 0, 2], [0, 0, 1, 1.5]]   # bed, wall, lid, a 56 degree ramp
+    assert bed_segments(segs).tolist() == [[0, 0, 10, 0], [0, 0, 1, 1.5]]
+
+
+def strip_fixture(depth, dx, u, band_rows, h_over_dx=1.5, length=6.0, extra_band=0, seed=0):
+    """A periodic lattice column of ``depth`` over a bed at y = 0, ``band_rows``
+    of its rows in the band (within dx of the bed), with ``extra_band`` more
+    band particles at random x; the owned particles first, then their
+    periodic images within 3.3 h of the ends (the halo), all binned in a
+    grid of cells of 0.5 * 3.3 h, as the step's lists' grid."""
+    rng = np.random.default_rng(seed)
+    h = h_over_dx * dx
+    nxl = int(round(length / dx))
+    rows = int(round(depth / dx))
+    levels = np.concatenate([(np.arange(band_rows) + 0.5) / band_rows, np.arange(rows - band_rows) + 1.5]) * dx
+    xs, ys = np.meshgrid((np.arange(nxl) + 0.5) * dx, levels, indexing="ij")
+    x, y = xs.ravel(), ys.ravel()
+    if extra_band:
+        x = np.concatenate([x, rng.uniform(0, length, extra_band)])
+        y = np.concatenate([y, rng.uniform(0.3, 0.9, extra_band) * dx])
+    owned = len(x)
+    width = 3.3 * h
+    left, right = x > length - width, x < width
+    x = np.concatenate([x, x[left] - length, x[right] + length])
+    y = np.concatenate([y, y[left], y[right]])
+    n = len(x)
+    rho = np.full(n, 1000.0)
+    s = dict(x=x, y=y, vx=np.full(n, u), vy=np.zeros(n), rho=rho, mass=rho * dx * dx, h=h, dx=dx, owned=owned,
+             length=length, n=n)
+    cs = 0.5 * width
+    nx, ny = int(math.ceil((length + 2 * width) / cs)) + 4, int(math.ceil((depth + dx) / cs)) + 1
+    s["order"], s["cell_start"] = np.zeros(n, np.int64), np.zeros(nx * ny + 1, np.int64)
+    ids = np.concatenate([np.arange(owned), np.flatnonzero(left), np.flatnonzero(right)]).astype(np.int64)
+    kgrid.bin_particles(x, y, ids, n, 0.0, 0.0, 1.0 / cs, -3, nx, ny, s["cell_start"], s["order"])
+    s["dist"], s["tx"], s["ty"] = np.zeros(n), np.zeros(n), np.zeros(n)
+    kbed.bed_distance(n, x, y, np.array([[0.0, 0.0, length, 0.0]]), 0.0, length, s["dist"], s["tx"], s["ty"])
+    return s
+
+
+def run_bed(s, n_manning, band, delta=None):
+    """The Manning bed's passes with stations every ``delta`` (default dx)
+    from x = -1 m; returns (ax, ay, fx, fy, count, lost)."""
+    n, delta = s["n"], delta or s["dx"]
+    ax, ay = np.zeros(n), np.zeros(n)
+    k0 = -int(round(1.0 / delta))
+    ns = int((s["length"] + 2.0) / delta) + 2
+    sums = [np.zeros(ns) for _ in range(4)]
+    accel = np.zeros(ns)
+    kbed.deposit(n, s["order"], s["x"], s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"], s["tx"], s["ty"],
+                 s["dist"], band, 0.0, k0, 1.0 / delta, *sums)
+    lost = kbed.station_forces(*sums, delta, G * n_manning ** 2, 1e-3, accel)
+    fx, fy, count = kbed.band_forces(s["owned"], s["x"], s["mass"], s["dist"], band, s["tx"], s["ty"], 0.0, k0,
+                                     1.0 / delta, accel, ax, ay)
+    return ax, ay, fx, fy, count, lost
+
+
+@pytest.mark.parametrize("band_rows", [1, 2])
+def test_bed_force_per_length_is_e8(band_rows):
+    """The band's force per metre of bed is rho g n^2 U^2 / H^(1/3) (E8 as a
+    stress) to rounding (1e-12), with one or two rows in the band: the stress
+    does not follow the band's count; and it acts on the band only.  (On a
+    lattice of spacing D the stations' linear weights sum to one exactly.)"""
+    depth, dx, u, n_m = 1.0, 0.1, 3.0, 0.02
+    s = strip_fixture(depth, dx, u, band_rows)
+    ax, ay, fx, fy, count, lost = run_bed(s, n_m, dx)
+    band = s["dist"][:s["owned"]] < dx
+    assert band.sum() == 60 * band_rows == count and lost == 0
+    tau = 1000.0 * G * n_m ** 2 * u * u / depth ** (1.0 / 3.0)
+    assert fx / s["length"] == pytest.approx(-tau, rel=1e-12)
+    assert fy == 0.0 and np.all(ay == 0.0)
+    assert np.all(ax[:s["owned"]][~band] == 0.0)
+    # every band particle of the uniform column gets the same acceleration
+    assert np.ptp(ax[:s["owned"]][band]) <= 1e-12 * abs(ax[:s["owned"]][band][0])
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_bed_force_does_not_depend_on_how_many_particles_pack_the_band(seed):
+    """Forty more band particles at random x over 6 m (the band's count up by
+    two thirds): the force per metre of bed is the stress of the (deeper)
+    column to 0.2 %, where E17 would scale it by the count."""
+    depth, dx, u, n_m = 1.0, 0.1, 3.0, 0.02
+    s = strip_fixture(depth, dx, u, 1, extra_band=40, seed=seed)
+    _, _, fx, _, count, lost = run_bed(s, n_m, dx)
+    assert count == 100 and lost == 0
+    deeper = depth + 40 * dx * dx / 6.0
+    tau = 1000.0 * G * n_m ** 2 * u * u / deeper ** (1.0 / 3.0)
+    assert abs(fx / s["length"] / -tau - 1) < 0.002
+
+
+def test_bed_force_opposes_the_depth_mean_velocity_and_vanishes_at_rest():
+    s = strip_fixture(0.6, 0.1, -2.0, 1)
+    ax = run_bed(s, 0.02, 0.1)[0][:s["owned"]]
+    band = s["dist"][:s["owned"]] < 0.1
+    assert np.all(ax[band] > 0)
+    s = strip_fixture(0.6, 0.1, 0.0, 1)
+    ax = run_bed(s, 0.02, 0.1)[0]
+    assert np.all(ax == 0.0)
+
+
+BASE = {"effects": ["pressure", "gravity", "lennard_jones_walls", "manning_friction"],
+        "walls": {"segments": [[0, 0, 4, 0]], "manning_n": 0.02},
+        "fluid": [{"x_min_m": 0, "x_max_m": 4, "y_min_m": 0.05, "y_max_m": 0.5}],
+        "domain": {"x_max_m": 4, "y_min_m": -0.2, "y_max_m": 1.0}}
+
+
+def _scene(**change):
+    import copy
+    d = copy.deepcopy(BASE)
+    for k, v in change.items():
+        d[k] = v
+    return d
+
+
+def test_scene_refuses_two_bed_models_a_missing_bed_or_wall_and_a_negative_n():
+    from_dict(_scene())
+    with pytest.raises(SceneError, match="choose one bed model"):
+        from_dict(_scene(effects=["pressure", "gravity", "lennard_jones_walls", "manning_friction", "friction"]))
+    with pytest.raises(SceneError, match="walls.segments.*needs a bed"):
+        from_dict(_scene(walls={"segments": [[4, 0, 0, 0]], "manning_n": 0.02}))
+    with pytest.raises(SceneError, match="walls.manning_n.*>= 0"):
+        from_dict(_scene(walls={"segments": [[0, 0, 4, 0]], "manning_n": -0.01}))
+    with pytest.raises(SceneError, match="add 'pressure'"):
+        from_dict(_scene(effects=["gravity", "lennard_jones_walls", "manning_friction"]))
+    with pytest.raises(SceneError, match="add 'lennard_jones_walls'"):
+        from_dict(_scene(effects=["pressure", "gravity", "manning_friction"]))
