@@ -125,8 +125,16 @@ def fitted_c_rough(ok, n_target, say, d_a):
 
 
 def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max_iter=8, length=None,
-              end_s=None, out="runs/calibrate", comm=None, log=sys.stdout, c0=None):
-    """Iterate periodic reaches; returns dict(c_rough, n, iterations=[...], converged, scene_text)."""
+              end_s=None, out="runs/calibrate", comm=None, log=sys.stdout, c0=None, model="paper"):
+    """Iterate periodic reaches; returns dict(c_rough, n, iterations=[...], converged, scene_text).
+
+    ``model`` "manning": the Manning bed (mpisph.effects.manning), whose
+    coefficient is its own n: it starts at the design's (the target's) and
+    steps by n_target / n_sim, the ratio its stress scales n by; ``c_rough``
+    in the result and the iterations is then that n."""
+    if model == "manning":
+        return calibrate_manning(n_target, slope, dx, alpha, q, depth, tol, max_iter, length, end_s, out, comm,
+                                 log, c0)
     from decomposition.comm import world
     comm = comm or world()
     out = Path(out)
@@ -176,3 +184,48 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
                                                               wall_s=total), indent=1))
     return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history,
                 scene_text=final, e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total)
+
+
+def calibrate_manning(n_target, slope, dx, alpha, q, depth, tol, max_iter, length, end_s, out, comm, log, c0):
+    """:func:`calibrate` for the Manning bed: n_in <- n_in n_target / n_sim."""
+    from decomposition.comm import world
+    comm = comm or world()
+    out = Path(out)
+    d = reach_design(n_target, slope, dx, alpha, q=q, depth=depth)
+    c = d["manning_in"] if c0 is None else c0
+    say = (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
+    say(f"[calibrate] target n = {n_target:g} at H = {d['depth']:.4g} m, S0 = {slope:g}, dx = {dx:g} m, "
+        f"alpha = {d['alpha']:g}; the Manning bed from n_in = {c:.5g}")
+    history = []
+    for it in range(1, max_iter + 1):
+        text = des.scene_text(dict(d, manning_in=c), "periodic", length, name=f"calibrate_{it}", end_s=end_s,
+                              bed_model="manning")
+        folder = out / f"iter{it}"
+        wall, res, err = run_reach(text, folder, comm, None)
+        if err:
+            say(f"[calibrate] iteration {it}: n_in = {c:.5g}: {err}")
+            history.append(dict(iteration=it, c_rough=c, n=math.nan, wall_s=wall, error=err))
+            break
+        n_sim = res["manning_n"]
+        history.append(dict(iteration=it, c_rough=c, n=n_sim, depth=res["depth"], velocity=res["velocity"],
+                            wall_s=wall, folder=str(folder)))
+        say(f"[calibrate] iteration {it}: n_in = {c:.5g} -> n = {n_sim:.5g} ({100 * (n_sim / n_target - 1):+.2f} %), "
+            f"H = {res['depth']:.4g} m, V = {res['velocity']:.4g} m/s, {wall:.0f} s wall")
+        if abs(n_sim / n_target - 1) <= tol:
+            break
+        c = c * min(max(n_target / n_sim, 0.5), 2.0)
+    last = history[-1]
+    converged = last["n"] == last["n"] and abs(last["n"] / n_target - 1) <= tol
+    final = des.scene_text(dict(d, manning_in=last["c_rough"]), "periodic", length, name="calibrated", end_s=end_s,
+                           bed_model="manning")
+    total = sum(h["wall_s"] for h in history)
+    say(f"[calibrate] {'converged' if converged else 'NOT converged'} after {len(history)} runs "
+        f"({total:.0f} s wall): n_in = {last['c_rough']:.5g}, n = {last['n']:.5g}")
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "calibration.json").write_text(json.dumps(dict(model="manning", target_n=n_target, slope=slope, dx=dx,
+                                                              alpha=d["alpha"], depth=d["depth"],
+                                                              converged=converged, iterations=history,
+                                                              wall_s=total), indent=1))
+    return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history, scene_text=final,
+                e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total, model="manning")

@@ -73,7 +73,10 @@ def _parser():
     k.add_argument("--length", type=float, help="reach length (m; default max(10 m, 4 H))")
     k.add_argument("--end-s", type=float, help="simulated time of each run (default 4 V / (2 g S0))")
     k.add_argument("--start", type=float, metavar="C",
-                   help="first C_rough (default: the calibrated model's band balance, E31 where it gives none)")
+                   help="first coefficient: C_rough (paper; default the calibrated model's band balance, E31 "
+                        "where it gives none) or n_in (manning; default the target n)")
+    k.add_argument("--model", choices=("manning", "paper"), default="manning",
+                   help="the bed: the Manning bed (default; its coefficient is an n) or the paper's E17 (C_rough)")
     k.add_argument("--out", default="runs/calibrate", help="folder for the runs (default runs/calibrate)")
     k.add_argument("--write-scene", metavar="FILE", help="write the calibrated periodic reach scene here")
     return ap
@@ -190,7 +193,7 @@ def calibrate(args):
     def go():
         r = iterate(args.manning, args.slope, args.dx, args.alpha, q=args.discharge, depth=args.depth, tol=args.tol,
                     max_iter=args.max_iter, length=args.length, end_s=args.end_s, out=args.out, comm=comm,
-                    c0=args.start)
+                    c0=args.start, model=args.model)
         if comm.rank == 0 and args.write_scene:
             if r["converged"]:
                 from pathlib import Path

@@ -1,0 +1,138 @@
+"""Fed channels against their targets: the table of docs/channels.csv and its figure.
+
+    .venv/bin/python scripts/channels.py RUN:N_TARGET[:N_REACH] ... [--window-s 20] [--tol 0.02]
+        [--csv docs/channels.csv] [--png docs/channels.png]
+
+Each RUN is a channel's run folder (inflow, outflow, ``profiles.h5``),
+N_TARGET the Manning n it was designed for, N_REACH (optional) the n a
+periodic reach at the same coefficient and the target's normal depth gave
+(``mpisph calibrate``'s first iteration, or scripts/table1.py).  For each
+run, over the last ``--window-s`` seconds of its records (mpisph.channel):
+
+* the uniform reach: the longest reach ending 10 m above the outlet whose
+  10 m sub-reaches all hold its mean depth within ``--tol``;
+* over it: the depth, the Manning n by E8 with the bed slope
+  (``n_channel``) and by the energy line's slope (``n_energy``), the largest
+  departure of a sub-reach's n (``spread_pct``), and the change of n between
+  the window's halves (``drift_pct``).
+
+The scene stored in ``profiles.h5`` gives q, dx, the bed model (``manning``:
+the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough).
+Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
+against D_a by model, with the reaches' n beside them.
+"""
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from mpisph import calibration as cal  # noqa: E402
+from mpisph.channel import ProfileError, bed_angle, gravity, read, reach_n, station_table, uniform_reach  # noqa: E402
+
+COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
+           "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "run")
+
+
+def parse_spec(spec):
+    parts = spec.split(":")
+    if len(parts) not in (2, 3):
+        raise SystemExit(f"channels.py: error: {spec!r}: expected RUN:N_TARGET[:N_REACH]")
+    run, n_target = parts[0], float(parts[1])
+    n_reach = float(parts[2]) if len(parts) == 3 else math.nan
+    return Path(run), n_target, n_reach
+
+
+def analyse_run(run, n_target, n_reach, window_s, tol):
+    """One row of the table (a dict keyed by COLUMNS)."""
+    d = read(run / "profiles.h5")
+    sc = d["scene"]
+    theta, g = bed_angle(d), gravity(d)
+    slope = math.tan(theta)
+    t1 = float(d["time"][-1])
+    window = (t1 - window_s, t1)
+    tab, _, _ = station_table(d, window)
+    x_end = sc["outflow"]["x_m"] - 10.0
+    x_a = uniform_reach(tab, x_end, tol)
+    if x_a is None:
+        raise ProfileError(f"{run}: no uniform reach ends at {x_end:g} m (tolerance {tol:g})")
+    r = reach_n(tab, x_a, x_end, slope, g, theta)
+    halves = [reach_n(station_table(d, w)[0], x_a, x_end, slope, g, theta)["n_e8"]
+              for w in ((window[0], 0.5 * sum(window)), (0.5 * sum(window), window[1]))]
+    q, dx = sc["inflow"]["discharge_m2s"], sc["particles"]["dx_m"]
+    manning = "manning_friction" in sc["effects"]
+    depth_target = float(cal.normal_depth(q, n_target, slope))
+    return dict(q_m2s=q, dx_m=dx, d_a=dx / depth_target, model="manning" if manning else "paper",
+                coefficient=sc["walls"]["manning_n" if manning else "c_rough"], n_target=n_target,
+                depth_target_m=depth_target, n_reach=n_reach, n_channel=r["n_e8"], depth_channel_m=r["depth"],
+                window_s=f"{window[0]:.1f}-{window[1]:.1f}", reach_m=f"{x_a:.0f}-{x_end:.0f}",
+                spread_pct=100 * r["spread"], n_energy=r["n_energy"], drift_pct=100 * (halves[1] / halves[0] - 1),
+                run=str(run))
+
+
+def write_csv(rows, path):
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, COLUMNS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def plot(rows, png):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    for model, colour in (("paper", "tab:red"), ("manning", "tab:blue")):
+        sel = [r for r in rows if r["model"] == model]
+        if not sel:
+            continue
+        da = [r["d_a"] for r in sel]
+        ax.plot(da, [100 * (r["n_channel"] / r["n_target"] - 1) for r in sel], "o", color=colour,
+                label=f"{model}: fed channel")
+        reach = [(r["d_a"], 100 * (r["n_reach"] / r["n_target"] - 1)) for r in sel if np.isfinite(r["n_reach"])]
+        if reach:
+            ax.plot(*zip(*reach), "s", mfc="none", color=colour, label=f"{model}: periodic reach")
+    for y in (-5, 5):
+        ax.axhline(y, color="0.6", lw=0.8, ls="--")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlabel("D_a = dx / H (target normal depth)")
+    ax.set_ylabel("n / n_target - 1 (%)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", help="RUN:N_TARGET[:N_REACH]")
+    ap.add_argument("--window-s", type=float, default=20.0, help="the last this many seconds of records (default 20)")
+    ap.add_argument("--tol", type=float, default=0.02, help="uniformity of the reach's 10 m depths (default 0.02)")
+    ap.add_argument("--csv"), ap.add_argument("--png")
+    a = ap.parse_args(argv)
+    rows = []
+    for spec in a.runs:
+        run, n_target, n_reach = parse_spec(spec)
+        try:
+            r = analyse_run(run, n_target, n_reach, a.window_s, a.tol)
+        except ProfileError as exc:
+            sys.stderr.write(f"channels.py: error: {exc}\n")
+            return 2
+        rows.append(r)
+        print(f"{run}: {r['model']} {r['coefficient']:.5g}, D_a {r['d_a']:.3f}: n {r['n_channel']:.5g} against "
+              f"{n_target:.5g} ({100 * (r['n_channel'] / n_target - 1):+.2f} %; energy line "
+              f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "
+              f"{r['depth_target_m']:.4g} ({100 * (r['depth_channel_m'] / r['depth_target_m'] - 1):+.2f} %), "
+              f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %")
+    if a.csv:
+        write_csv(rows, a.csv)
+    if a.png:
+        plot(rows, a.png)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""mpisph.channel on profiles of known answer: the 1D gradually-varied-flow
+depth, the uniform reach, and the Manning n by E8 and by the energy line."""
+import math
+
+import numpy as np
+import pytest
+
+from mpisph import calibration as cal
+from mpisph.channel import SUB_REACH_M, normal_depth_profile, reach_n, uniform_reach
+
+G = 9.81
+S0 = 0.01
+
+
+def table(x, depth, q, theta=math.atan(S0)):
+    """A station table (the columns reach_n reads) for depths along x at discharge q."""
+    v = q / depth
+    bed = -x * math.sin(theta)
+    wse = bed + depth / math.cos(theta)
+    return dict(x_m=x, depth_m=depth, velocity_m_s=v, q_m2_s=np.full(len(x), q), egl_m=wse + v * v / (2 * G))
+
+
+@pytest.mark.parametrize("q,n,start", [(2.0, 0.022, 0.82), (8.0, 0.022, 0.82), (1.0, 0.014, 1.2)])
+def test_gradually_varied_flow_reaches_the_normal_depth(q, n, start):
+    """Supercritical from below (S3) or above (S2) the normal depth: the depth
+    moves monotonically to E8's normal depth, to 0.1 % after 25
+    linearised relaxation lengths 3 H (Fr^2 - 1) / (10 S0)."""
+    h_n = float(cal.normal_depth(q, n, S0))
+    fr2 = q * q / (G * h_n ** 3)
+    assert fr2 > 1.2
+    relax = 3 * h_n * (fr2 - 1) / (10 * S0)
+    x = np.linspace(0.0, 25 * relax, 2001)
+    h = normal_depth_profile(q, n, S0, x, start * h_n, G)
+    assert np.all(np.isfinite(h))
+    steps = np.diff(h)
+    assert np.all(steps >= 0) if start < 1 else np.all(steps <= 0)
+    assert h[-1] == pytest.approx(h_n, rel=1e-3)
+    # the first step follows dH/dx = (S0 - S_f) / (cos - Fr^2)
+    h0 = start * h_n
+    slope0 = (math.sin(math.atan(S0)) - n * n * q * q / h0 ** (10 / 3)) / (math.cos(math.atan(S0)) - q * q / (G * h0 ** 3))
+    assert (h[1] - h[0]) / (x[1] - x[0]) == pytest.approx(slope0, rel=0.02)
+
+
+def test_reach_n_reads_the_n_of_a_developing_profile_from_its_energy_line():
+    """On the 1D profile of n = 0.022 from 82 % of the normal depth: over a
+    reach still 3-5 % below normal depth E8 with S0 misreads n by more than
+    5 %, the energy line's slope gives it to 0.5 %; far downstream the
+    uniform reach is found, and there both give n to 0.3 %."""
+    q, n = 2.0, 0.022
+    x = np.arange(0.25, 400.0, 0.5)
+    h = normal_depth_profile(q, n, S0, x, 0.82 * float(cal.normal_depth(q, n, S0)), G)
+    tab = table(x, h, q)
+    near = reach_n(tab, 10.0, 30.0, S0, G)
+    assert abs(near["n_e8"] / n - 1) > 0.05
+    assert near["n_energy"] == pytest.approx(n, rel=5e-3)
+    x_a = uniform_reach(tab, 390.0, tol=0.002)
+    assert x_a is not None and 60.0 < x_a < 300.0
+    far = reach_n(tab, x_a, 390.0, S0, G)
+    assert far["n_e8"] == pytest.approx(n, rel=3e-3) and far["n_energy"] == pytest.approx(n, rel=3e-3)
+    assert far["spread"] < 0.003
+
+
+def test_uniform_reach_stops_at_a_step_in_depth_and_spread_sees_a_sub_reach():
+    q = 2.0
+    x = np.arange(0.25, 200.0, 0.5)
+    h = np.where(x < 80.0, 0.55, 0.60)
+    assert uniform_reach(table(x, h, q), 190.0, tol=0.02) == pytest.approx(80.0)
+    h2 = np.where((x > 120.0) & (x < 120.0 + SUB_REACH_M), 0.63, 0.60)        # one sub-reach 5 % deep
+    r = reach_n(table(x, h2, q), 80.0, 190.0, S0, G)
+    n_sub = 0.63 ** (2 / 3) * 0.1 / (q / 0.63)
+    assert r["spread"] == pytest.approx(n_sub / r["n_e8"] - 1, rel=1e-6)
