@@ -283,6 +283,27 @@ def _number_list(path, key, value, length):
     return [float(v) for v in value]
 
 
+def with_settings(text, settings, who="mpisph"):
+    """Scene text with ``section.key=value`` settings applied (each value read
+    as TOML), its comment lines kept and the settings noted after them: a
+    variant of a scene, for experiments (scripts/table1.py --set)."""
+    if not settings:
+        return text
+    import tomli_w
+    d = tomllib.loads(text)
+    for item in settings:
+        key, sep, value = item.partition("=")
+        section, dot, name = key.partition(".")
+        if not (sep and dot and section and name):
+            raise SceneError("--set", item, "expected SECTION.KEY=VALUE")
+        try:
+            d.setdefault(section, {})[name] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            raise SceneError("--set", item, f"{value!r} is not a TOML value") from None
+    head = "".join(line + "\n" for line in text.splitlines() if line.startswith("#"))
+    return head + f"# with {who} --set {' '.join(settings)}\n" + tomli_w.dumps(d)
+
+
 def load(path) -> Scene:
     """Read and validate a scene file; raise :class:`SceneError` on bad input."""
     path = Path(path)

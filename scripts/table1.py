@@ -36,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402
 from mpisph import design as des  # noqa: E402
+from mpisph.scene import with_settings  # noqa: E402
 
 S0 = 0.01
 TABLES = {1: ROOT / "cases" / "reference" / "table1_calibration.csv",
@@ -119,6 +120,9 @@ def main(argv=None):
     ap.add_argument("--bed-model", choices=("paper", "manning"), default="paper",
                     help="paper: E17 at the row's C_rough; manning: the Manning bed (mpisph.effects.manning) "
                     "at the n of the row's H and q / H")
+    ap.add_argument("--set", nargs="+", default=[], metavar="SECTION.KEY=VALUE",
+                    help="set scene keys of every reach (a variant of the model, e.g. density_filter.k_std=3.5); "
+                    "the value is read as TOML")
     ap.add_argument("--jitter", type=float, default=0.0,
                     help="move the lattice start by offsets up to this many dx per axis (another realisation)")
     ap.add_argument("--seed", type=int, default=0, help="with --jitter: the offsets' random seed")
@@ -141,6 +145,7 @@ def main(argv=None):
             text = reach_scene(row, a.dx, a.h_over_dx, length, relaxations, f"table{a.table}_{tag}", a.alpha,
                                extra_effects=a.add_effects, sound_speed_factor=a.sound_speed_factor,
                                friction_count=a.friction_count, kernel=a.kernel, bed_model=a.bed_model)
+            text = with_settings(text, a.set, 'table1.py')
             t0 = time.perf_counter()
             run_row(text, folder, comm, a.jitter * a.dx, a.seed)
             wall = time.perf_counter() - t0
