@@ -155,7 +155,7 @@ def design(args):
     if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]):
         return _fail(f"neither the band balance nor E31 gives a positive C_rough for q = {args.discharge}, "
                      f"n = {args.manning}, S0 = {args.slope} at dx = {d['dx']:.3g} m")
-    print(des.report(d, args.lengths))
+    print(des.report(d, args.lengths, args.model))
     if args.write_scene:
         from pathlib import Path
         text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,

@@ -44,7 +44,23 @@ def source(d):
     return "E31"
 
 
-def warnings(d):
+def warnings(d, model="paper"):
+    """The design's warnings; those about C_rough only for the paper's wall."""
+    out = _c_rough_warnings(d) if model == "paper" else []
+    lo, hi = SIMILARITY_OK
+    s = d["similarity"]
+    if not lo <= s <= hi:
+        kind = "too turbulent (coarse particles: the profile flattens too early)" if s > hi else \
+            "too viscous-smooth (the velocity profile is steeper than the log law)"
+        out.append(f"E30 similarity number C_alpha D_a / kappa = {s:.2f} is far from 1: {kind}; "
+                   f"dx = {cal.dx_for_similarity(d['depth'], d['alpha']):.3g} m brings it to 1 at alpha = {d['alpha']:g}")
+    if d["froude"] < 1.0:
+        out.append(f"subcritical flow (Froude {d['froude']:.2f}): use the controlled-velocity zone at the "
+                   f"inlet (inflow.controlled_zone_dx = 10) and mind the downstream control")
+    return out
+
+
+def _c_rough_warnings(d):
     out = []
     lo_a, hi_a = cal.BAND_FIT_RANGE["alpha"]
     lo_d, hi_d = cal.BAND_FIT_RANGE["d_a"]
@@ -57,13 +73,6 @@ def warnings(d):
     elif d["d_a"] < cal.BAND_CHECKED_D_A_MIN:
         out.append(f"D_a = {d['d_a']:.3g}: below D_a {cal.BAND_CHECKED_D_A_MIN:g} the band balance missed most "
                    f"of the reaches it was checked on (docs/calibrate.md); check C_rough with `mpisph calibrate`")
-    lo, hi = SIMILARITY_OK
-    s = d["similarity"]
-    if not lo <= s <= hi:
-        kind = "too turbulent (coarse particles: the profile flattens too early)" if s > hi else \
-            "too viscous-smooth (the velocity profile is steeper than the log law)"
-        out.append(f"E30 similarity number C_alpha D_a / kappa = {s:.2f} is far from 1: {kind}; "
-                   f"dx = {cal.dx_for_similarity(d['depth'], d['alpha']):.3g} m brings it to 1 at alpha = {d['alpha']:g}")
     for key, label in (("q", "q"), ("d_a", "D_a"), ("c_rough", "C_rough"), ("alpha", "alpha")):
         lo, hi = CALIBRATED[key]
         if not lo <= d[key] <= hi:
@@ -73,13 +82,11 @@ def warnings(d):
     if not lo <= d["ks"] <= hi:
         out.append(f"E12 gives k_s = {d['ks']:.3g} m, where E31 is unreliable (it misses the paper's own "
                    f"C_rough by a factor of 2 or more there); calibrate with `mpisph calibrate`")
-    if d["froude"] < 1.0:
-        out.append(f"subcritical flow (Froude {d['froude']:.2f}): use the controlled-velocity zone at the "
-                   f"inlet (inflow.controlled_zone_dx = 10) and mind the downstream control")
     return out
 
 
-def report(d, lengths=(400.0, 1500.0)):
+def report(d, lengths=(400.0, 1500.0), model="manning"):
+    """What ``mpisph design`` prints; ``model`` is the bed of the scene it writes."""
     lines = [
         f"channel        q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}",
         f"normal flow    H = {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s, Froude {d['froude']:.3g}, "
@@ -88,9 +95,13 @@ def report(d, lengths=(400.0, 1500.0)):
         f"h = {H_OVER_DX} dx",
         f"similarity     C_alpha D_a / kappa = {d['similarity']:.3g} (E30; C_alpha = {cal.c_alpha(d['alpha']):.4g}, E29)",
         f"log law        k_s = {d['ks']:.3g} m (E12), a = {d['a']:.4g} m/s (E28), b = {d['b']:.4g} m/s (E23)",
-        f"friction wall  C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
-        f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}",
-        "channels       C_rough gives n on periodic reaches started from a lattice; the fed channels "
+        f"Manning bed    n_in = {d['manning_in']:.4g} (the target's n; mpisph.effects.manning: tau_b = rho g n^2 "
+        f"|U| U / H^(1/3) per unit bed length, whatever the band next to the bed holds)"
+        + ("  <- the written scene" if model == "manning" else ""),
+        f"paper's wall   C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
+        f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}"
+        + ("  <- the written scene (--model paper)" if model == "paper" else ""),
+        "  with E17    C_rough gives n on periodic reaches started from a lattice; the fed channels "
         "run so far settled 8-16 % smoother in n on three rows, and one row needed 2.1-2.6 x C_rough "
         "in a channel (docs/developing_channel.md)",
     ]
@@ -101,7 +112,7 @@ def report(d, lengths=(400.0, 1500.0)):
         lines.append(f"cost {length:6.0f} m  {c['particles']:.3g} particles, {c['t_end']:.0f} s simulated "
                      f"(2 L/V), {c['steps']:.3g} steps: about {c['hours']:.3g} h on 1 core, "
                      f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same)")
-    w = warnings(d)
+    w = warnings(d, model)
     lines += [f"warning        {x}" for x in w] or ["warnings       none"]
     return "\n".join(lines)
 

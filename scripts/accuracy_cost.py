@@ -74,6 +74,7 @@ def dam_break_scene(spec):
     sc.particles.kernel = spec.get("kernel", "gaussian")
     sc.particles.h_over_dx = spec.get("h_over_dx", 1.2)
     sc.walls.dxc_m = 0.4 * dx
+    sc.time.cfl = spec.get("cfl", sc.time.cfl)
     b = sc.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, A + dx / 2, dx / 2, 2 * A + dx / 2
     return sc
@@ -90,6 +91,7 @@ def still_water_scene(spec):
     b = sc.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, 2.0 - dx / 2, dx / 2, 1.0 + dx / 2
     sc.time.end_s = spec.get("end_s", 3.0)
+    sc.time.cfl = spec.get("cfl", sc.time.cfl)
     for name, period in (("density_filter", spec.get("filter")), ("hydrostatic_reinit", spec.get("reinit"))):
         if period:
             sc.effects = list(sc.effects) + [name]
@@ -115,11 +117,18 @@ def error_against_finest(rows):
     """``err_self`` of each dam-break dx-ladder run: RMS of (x_f - x_f,finest) /
     x_f,finest at the experiment's times (reference.surge_front's T <= 3.35),
     the finest run's front interpolated; the finest run itself gets none."""
-    from mpisph import reference
+    for name in {r["ladder"] for r in rows if r["ladder"].startswith("steps dam_break")}:
+        # the steps ladder: against its own smallest Courant coefficient
+        ladder = [r for r in rows if r["ladder"] == name]
+        if len(ladder) >= 2:
+            _against(ladder, min(ladder, key=lambda r: r["cfl"]))
     ladder = [r for r in rows if r["ladder"] == "dam_break dx"]
-    if len(ladder) < 2:
-        return
-    finest = max(ladder, key=lambda r: r["res"])
+    if len(ladder) >= 2:
+        _against(ladder, max(ladder, key=lambda r: r["res"]))
+
+
+def _against(ladder, finest):
+    from mpisph import reference
     T_ref, _, _, _ = reference.surge_front(np.array(finest["front_t"]), np.array(finest["front_x"]), A)
     t_of_T = T_ref / math.sqrt(2 * G / A)               # T = t sqrt(2 g / a)
     x_fine = np.interp(t_of_T, finest["front_t"], finest["front_x"])
@@ -147,6 +156,7 @@ def measure_still_water(sim, sc):
 
 
 REACH_ROW = dict(c_rough=0.004, q_m2s=2.0, depth_m=0.593, manning_n=0.0213)     # Table 1
+STEP_LADDER = (0.2, 0.3, 0.4, 0.5)          # Courant coefficients of the steps ladder
 # (kernel, h/dx) of the reach ladders: the calibrated model and Wendland C2 at the h of the same
 # second moment (<r^2> = h^2 for the Gaussian, 5/9 h^2 for Wendland C2 in 2-D: 1.5 dx x 3/sqrt(5) = 2.0 dx)
 REACH_MODELS = (("gaussian", H_OVER_DX), ("wendland_c2", 2.0))
@@ -162,7 +172,10 @@ def reach_scene(spec):
                cal.alpha_for_similarity(spec["dx"] / REACH_ROW["depth_m"]))
     spec["alpha_used"] = row["alpha"]
     text = table1.reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
-                              kernel=spec["kernel"])
+                              kernel=spec["kernel"], bed_model=spec.get("bed_model", "paper"))
+    if "cfl" in spec:
+        from mpisph.scene import with_settings
+        text = with_settings(text, [f"time.cfl={spec['cfl']}"], "accuracy_cost.py")
     spec["scene_text"] = text
     return from_dict(tomllib.loads(text), "accuracy_cost_reach.toml")
 
@@ -259,6 +272,20 @@ def ladders(names, quick):
                 or "neither"
             runs.append(dict(ladder="still_water options", case="still_water", res=r, filter=filt, reinit=reinit,
                              label=f"H/{r} {lab}"))
+    if "steps" in names:
+        # the time step's Courant coefficient (issue 30): the dam break and still water at one dx,
+        # the row's periodic reach with the paper's friction wall and with the Manning bed
+        for cfl in STEP_LADDER:
+            runs.append(dict(ladder="steps dam_break", case="dam_break", res=20, cfl=cfl, label=f"a/20 cfl {cfl}"))
+            runs.append(dict(ladder="steps dam_break a/40", case="dam_break", res=40, cfl=cfl,
+                             label=f"a/40 cfl {cfl}"))
+            runs.append(dict(ladder="steps still_water", case="still_water", res=20, cfl=cfl, end_s=10.0,
+                             label=f"H/20 10 s cfl {cfl}"))
+        for model in ("manning", "paper"):
+            for cfl in STEP_LADDER[:-1]:         # 0.5 costs what 0.4 does where the force condition binds
+                runs.append(dict(ladder=f"steps reach {model}", case="reach", dx=0.1, alpha=0.01, res=10.0,
+                                 kernel="gaussian", h_over_dx=H_OVER_DX, cfl=cfl, bed_model=model,
+                                 label=f"reach {model} cfl {cfl}"))
     if "reach" in names:
         for kernel, hdx in REACH_MODELS:
             for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
@@ -345,7 +372,7 @@ def markdown(rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
-                    choices=["dam_break", "still_water", "options", "reach"])
+                    choices=["dam_break", "still_water", "options", "reach", "steps"])
     ap.add_argument("--ranks-reach", type=int, default=2, help="ranks for the reach runs (mpiexec -n N)")
     ap.add_argument("--out", default="runs/accuracy_cost", help="prefix of OUT.csv and OUT.png")
     ap.add_argument("--quick", action="store_true", help="fewer, coarser runs (a few minutes)")

@@ -16,7 +16,8 @@ def value(out, label):
 
 
 def test_design_prints_the_chain(tmp_path):
-    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--write-scene", tmp_path / "s.toml"])
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", "paper",
+             "--write-scene", tmp_path / "s.toml"])
     assert r.returncode == 0, r.stderr
     out = r.stdout
     h = cal.normal_depth(20, 0.02, 0.01)
@@ -44,13 +45,31 @@ def test_design_prints_the_chain(tmp_path):
     assert sc.physics.gravity_m_s2[0] / -sc.physics.gravity_m_s2[1] == pytest.approx(0.01, rel=1e-6)
 
 
+def test_design_writes_the_manning_bed_at_the_target_n_by_default(tmp_path):
+    """The default scene's bed is the Manning bed with the target's n, and
+    none of the paper wall's C_rough warnings is printed for it."""
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--write-scene", tmp_path / "s.toml"])
+    assert r.returncode == 0, r.stderr
+    sc = load(tmp_path / "s.toml")
+    assert "manning_friction" in sc.effects and "friction" not in sc.effects
+    assert sc.walls.manning_n == pytest.approx(0.02 * cal.MANNING_IN_OVER_N, rel=1e-6)
+    assert value(r.stdout, "n_in") == pytest.approx(sc.walls.manning_n, rel=1e-4)
+    assert "warnings       none" in r.stdout
+
+
 def test_design_channel_scene_with_inflow(tmp_path):
     r = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1,
-             "--scene-kind", "channel", "--scene-length", 60, "--write-scene", tmp_path / "c.toml"])
+             "--scene-kind", "channel", "--scene-length", 60, "--inflow-depth-ratio", 0.8,
+             "--write-scene", tmp_path / "c.toml"])
     assert r.returncode == 0, r.stderr
     sc = load(tmp_path / "c.toml")
-    assert {"inflow", "outflow", "friction"} <= set(sc.effects)
+    assert {"inflow", "outflow", "manning_friction"} <= set(sc.effects)
     assert sc.inflow.discharge_m2s == 5 and sc.outflow.x_m == pytest.approx(60)
+    # fed at 80 % of the normal depth, in whole rows; c_s from the faster of the inflow and the flow
+    h = cal.normal_depth(5, 0.02, 0.01)
+    assert sc.inflow.depth_m == pytest.approx(round(0.8 * h / 0.1) * 0.1)
+    assert sc.physics.max_speed_m_s == pytest.approx(1.3 * 5 / sc.inflow.depth_m, rel=1e-3)
+    assert sc.checkpoint.interval_s == pytest.approx(sc.time.end_s / 8, rel=1e-3)
     # --dx alone: alpha from E30 at D_a = 0.1 / H
     a = value(r.stdout, "alpha")
     assert a == pytest.approx(max(0.0, cal.alpha_for_similarity(0.1 / cal.normal_depth(5, 0.02, 0.01))), abs=1e-4)
@@ -58,7 +77,8 @@ def test_design_channel_scene_with_inflow(tmp_path):
 
 def test_design_warns_outside_the_calibration():
     # the paper's Figure 8 case q = 120 at dx = 0.1: C_alpha D_a = 0.18, far below 1
-    r = cli(["design", "--discharge", 120, "--manning", 0.0098, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    r = cli(["design", "--discharge", 120, "--manning", 0.0098, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01,
+             "--model", "paper"])
     assert r.returncode == 0, r.stderr
     assert "E30 similarity number" in r.stdout and "too viscous-smooth" in r.stdout
     assert "E12 gives k_s" in r.stdout                    # k_s = 3e-6 m: E31 unreliable
@@ -69,8 +89,10 @@ def test_design_warns_outside_the_calibration():
 def test_design_warns_where_the_band_balance_failed_its_checks():
     # Table 1 row C_rough 0.002, q 20 (n 0.0148, H 1.91 m): D_a 0.052, inside the fitted range but
     # below the checked one; the row q 2 of the same C_rough (D_a 0.2) gets no such warning
-    deep = cli(["design", "--discharge", 20, "--manning", 0.0148, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
-    shallow = cli(["design", "--discharge", 2, "--manning", 0.01547, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    deep = cli(["design", "--discharge", 20, "--manning", 0.0148, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01,
+                "--model", "paper"])
+    shallow = cli(["design", "--discharge", 2, "--manning", 0.01547, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01,
+                   "--model", "paper"])
     assert deep.returncode == 0 == shallow.returncode, deep.stderr + shallow.stderr
     assert cal.BAND_FIT_RANGE["d_a"][0] < 0.1 / 1.909 < cal.BAND_CHECKED_D_A_MIN
     assert "below D_a 0.06 the band balance missed" in deep.stdout
