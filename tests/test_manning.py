@@ -159,3 +159,65 @@ def test_scene_refuses_two_bed_models_a_missing_bed_or_wall_and_a_negative_n():
         from_dict(_scene(effects=["gravity", "lennard_jones_walls", "manning_friction"]))
     with pytest.raises(SceneError, match="add 'lennard_jones_walls'"):
         from_dict(_scene(effects=["pressure", "gravity", "manning_friction"]))
+
+
+def manning_reach(n_in, n_target=0.022, jitter_dx=0.0, t_end=10.0):
+    """A 4 m periodic reach of 4 rows at dx = 0.1 m (D_a 0.25), the Manning
+    bed at ``n_in``, started at the normal velocity of its depth for
+    ``n_target`` (E8), its start moved by offsets up to ``jitter_dx`` dx
+    (another arrangement of the particles next to the bed); returns the
+    reach's depth, its mean velocity sampled every 0.5 s and the E8 velocity."""
+    import tomllib
+
+    from mpisph import calibration as cal
+    from mpisph import design as des
+    from mpisph.calibrate import jitter
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.simulation import Simulation
+    depth = 0.4
+    v = float(cal.manning_n(depth, 1.0, 0.01) / n_target)
+    d = dict(cal.design(depth * v, n_target, 0.01, alpha=0.01, dx=0.1), manning_in=n_in)
+    text = des.scene_text(d, "periodic", 4.0, end_s=t_end, bed_model="manning")
+    sc = from_dict(tomllib.loads(text))
+    comm = world()
+    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    if jitter_dx:
+        jitter(sim, jitter_dx * 0.1, seed=1)
+    f = sim.fluid
+    speeds = []
+    while sim.stepper.t < t_end - 1e-9:
+        sim.run(t_end=sim.stepper.t + 0.5, write=False)
+        speeds.append(float(np.sum(f.mass[:f.n_owned] * f.vx[:f.n_owned]) / np.sum(f.mass[:f.n_owned])))
+    return depth, np.array(speeds), v
+
+
+@pytest.fixture(scope="module")
+def reaches():
+    return {"lattice": manning_reach(0.022), "jittered": manning_reach(0.022, jitter_dx=0.25),
+            "n + 15 %": manning_reach(0.022 * 1.15)}
+
+
+def test_a_manning_reach_flows_at_its_n_from_any_arrangement_of_the_bed(reaches):
+    """The transfer the E17 wall lost (docs/channels.md): started at E8's
+    normal velocity for its n, the reach keeps it within 2 % over 5-10 s,
+    whether its particles start on the lattice or moved by up to 0.25 dx
+    (the start that moved the paper wall's n by +7.5 % on row 0.004:2,
+    docs/developing_channel.md), and the two starts agree within 1 %.
+    Measured 2026-12-18: -0.3 ... -1.0 % and -0.6 ... -1.2 % over 5-10 s
+    (the Lennard-Jones bed's own drag slows the reach towards an n about
+    2 % above n_in), 0.2 % apart."""
+    means = {}
+    for key in ("lattice", "jittered"):
+        depth, speeds, v = reaches[key]
+        means[key] = speeds[9:].mean()
+        assert abs(means[key] / v - 1) < 0.02, (key, means[key], v)
+    assert abs(means["jittered"] / means["lattice"] - 1) < 0.01
+
+
+def test_a_manning_coefficient_15_percent_high_is_caught(reaches):
+    """The negative control: n_in 15 % above the n the start is normal for
+    slows the reach by more than 4 % within 10 s, twice the test's tolerance
+    (measured: -9.0 %; its equilibrium is V_n / 1.15, -13 %), steadily."""
+    _, speeds, v = reaches["n + 15 %"]
+    assert speeds[-1] / v - 1 < -0.04
+    assert np.all(np.diff(speeds) < 0)
