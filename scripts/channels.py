@@ -3,7 +3,9 @@
     .venv/bin/python scripts/channels.py RUN:N_TARGET[:N_REACH] ... [--window-s 20] [--tol 0.02]
         [--csv docs/channels.csv] [--png docs/channels.png]
 
-Each RUN is a channel's run folder (inflow, outflow, ``profiles.h5``),
+Each RUN is a channel's run folder (inflow, outflow, ``profiles.h5``), or
+``STATIONS.csv=SCENE.toml``, an earlier run's station table (scripts/profiles.py
+--csv, over the window its docs name) with its scene,
 N_TARGET the Manning n it was designed for, N_REACH (optional) the n a
 periodic reach at the same coefficient and the target's normal depth gave
 (``mpisph calibrate``'s first iteration, or scripts/table1.py).  For each
@@ -43,33 +45,55 @@ def parse_spec(spec):
         raise SystemExit(f"channels.py: error: {spec!r}: expected RUN:N_TARGET[:N_REACH]")
     run, n_target = parts[0], float(parts[1])
     n_reach = float(parts[2]) if len(parts) == 3 else math.nan
-    return Path(run), n_target, n_reach
+    return run, n_target, n_reach
+
+
+def stations_csv(path):
+    """A station table written by scripts/profiles.py --csv (an earlier run's
+    window means, kept in docs/), as mpisph.channel.station_table gives it."""
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
 def analyse_run(run, n_target, n_reach, window_s, tol):
-    """One row of the table (a dict keyed by COLUMNS)."""
-    d = read(run / "profiles.h5")
-    sc = d["scene"]
-    theta, g = bed_angle(d), gravity(d)
+    """One row of the table (a dict keyed by COLUMNS).  ``run`` is a run
+    folder, or ``STATIONS.csv=SCENE.toml``: an earlier run's station table
+    (its window in the CSV's name's docs) with the scene it ran."""
+    if "=" in run:
+        import tomllib
+        table_path, scene_path = run.split("=", 1)
+        tab = stations_csv(table_path)
+        sc = tomllib.loads(Path(scene_path).read_text())
+        gx, gy = sc["physics"]["gravity_m_s2"]
+        theta, g = math.atan2(gx, -gy), math.hypot(gx, gy)
+        window, halves = "see docs", None
+    else:
+        run = Path(run)
+        d = read(run / "profiles.h5")
+        sc = d["scene"]
+        theta, g = bed_angle(d), gravity(d)
+        t1 = float(d["time"][-1])
+        window = (t1 - window_s, t1)
+        tab, _, _ = station_table(d, window)
     slope = math.tan(theta)
-    t1 = float(d["time"][-1])
-    window = (t1 - window_s, t1)
-    tab, _, _ = station_table(d, window)
     x_end = sc["outflow"]["x_m"] - 10.0
     x_a = uniform_reach(tab, x_end, tol)
     if x_a is None:
         raise ProfileError(f"{run}: no uniform reach ends at {x_end:g} m (tolerance {tol:g})")
     r = reach_n(tab, x_a, x_end, slope, g, theta)
-    halves = [reach_n(station_table(d, w)[0], x_a, x_end, slope, g, theta)["n_e8"]
-              for w in ((window[0], 0.5 * sum(window)), (0.5 * sum(window), window[1]))]
+    if window != "see docs":
+        halves = [reach_n(station_table(d, w)[0], x_a, x_end, slope, g, theta)["n_e8"]
+                  for w in ((window[0], 0.5 * sum(window)), (0.5 * sum(window), window[1]))]
+        window = f"{window[0]:.1f}-{window[1]:.1f}"
     q, dx = sc["inflow"]["discharge_m2s"], sc["particles"]["dx_m"]
     manning = "manning_friction" in sc["effects"]
     depth_target = float(cal.normal_depth(q, n_target, slope))
     return dict(q_m2s=q, dx_m=dx, d_a=dx / depth_target, model="manning" if manning else "paper",
                 coefficient=sc["walls"]["manning_n" if manning else "c_rough"], n_target=n_target,
                 depth_target_m=depth_target, n_reach=n_reach, n_channel=r["n_e8"], depth_channel_m=r["depth"],
-                window_s=f"{window[0]:.1f}-{window[1]:.1f}", reach_m=f"{x_a:.0f}-{x_end:.0f}",
-                spread_pct=100 * r["spread"], n_energy=r["n_energy"], drift_pct=100 * (halves[1] / halves[0] - 1),
+                window_s=window, reach_m=f"{x_a:.0f}-{x_end:.0f}", spread_pct=100 * r["spread"],
+                n_energy=r["n_energy"], drift_pct=100 * (halves[1] / halves[0] - 1) if halves else math.nan,
                 run=str(run))
 
 
