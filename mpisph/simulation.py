@@ -67,6 +67,8 @@ class Simulation:
         self.last_checkpoint = None
         self._ck_step = None           # the step of the newest checkpoint written or restored
         self._n_checkpoints = 0
+        # tests: MPISPH_TEST_NAN=STEP:RANK makes the first owned particle's vx NaN on RANK after STEP
+        self._test_nan = tuple(int(v) for v in os.environ.get("MPISPH_TEST_NAN", "").split(":") if v) or None
 
     def _initial_fluid(self):
         """This rank's part of the initial lattice: the slab bounds from the
@@ -232,6 +234,9 @@ class Simulation:
         self.guard.check(force=True)          # the starting state is the first good one
         while st.t < t_end * (1 - 1e-12) and (max_steps is None or st.step_count < max_steps):
             st.step(t_end)
+            if self._test_nan and st.step_count == self._test_nan[0] and d.rank == self._test_nan[1] \
+                    and self.fluid.n_owned:
+                self.fluid.vx[0] = math.nan
             self.guard.check()
             psteps_local += self.fluid.n_owned
             if writer is not None and st.t >= self._next_snap * (1 - 1e-12):

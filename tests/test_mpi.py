@@ -236,3 +236,26 @@ def test_more_threads_than_cores_is_warned_about(tmp_path):
         err[threads] = r.stderr
     assert "1 rank(s) x 2 numba thread(s) on a node with 1 core(s)" in err[2], err[2]
     assert "warning" not in err[1], err[1]
+
+
+@pytest.mark.parametrize("n", [2, 4])
+def test_a_nan_on_one_rank_stops_every_rank_with_the_last_good_state(tmp_path, n):
+    """A velocity made NaN on the last rank after step 40 of the dam break
+    (MPISPH_TEST_NAN): the next step's dt reduction carries the verdict to
+    every rank, the run exits 1 within seconds (not a hang until
+    MPIEXEC_TIMEOUT) naming the particle, ``run.json`` says failed and the
+    last good state (the guard's check before the NaN) is written."""
+    import h5py
+    import json as js
+    t0 = time.time()
+    r = mpirun(n, ["-m", "mpisph", "run", CASES / "dam_break.toml", "--out", tmp_path / "run"], timeout=120,
+               env={"MPISPH_TEST_NAN": f"40:{n - 1}"})
+    took = time.time() - t0
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "non-finite" in r.stderr and "particle id" in r.stderr, r.stderr
+    assert js.loads((tmp_path / "run" / "run.json").read_text())["status"] == "failed"
+    with h5py.File(tmp_path / "run" / "blowup_last_good.h5", "r") as h:
+        assert h.attrs["complete"] == 1 and 30 <= h.attrs["step"] <= 40
+        vx = h["particles/vx"][:]
+        assert np.all(np.isfinite(vx)) and len(vx) == len(h["particles/id"][:]) > 1000
+    assert took < 60
