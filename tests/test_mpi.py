@@ -259,3 +259,28 @@ def test_a_nan_on_one_rank_stops_every_rank_with_the_last_good_state(tmp_path, n
         vx = h["particles/vx"][:]
         assert np.all(np.isfinite(vx)) and len(vx) == len(h["particles/id"][:]) > 1000
     assert took < 60
+
+
+@pytest.mark.parametrize("n", [3, 4])
+def test_periodic_reach_on_three_and_four_ranks_equals_one_rank(tmp_path, n):
+    """The periodic halo's branch for more than two slabs (each face's
+    neighbour another rank, the wrap between the first and the last): the
+    same state as on one rank, with rebalancing."""
+    one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 200)
+    many = state(tmp_path, n, CASES / "periodic_channel_small.toml", 200, "rebalance_every=10", tag=f"_{n}")
+    assert many["n_owned"][-1].min() > 0
+    assert_same(one, many)
+
+
+@pytest.mark.parametrize("effect", ["density_filter", "hydrostatic_reinit", "initial_damping"])
+def test_regularisation_and_damping_two_ranks_equal_one_rank(tmp_path, effect):
+    """The density filter and the hydrostatic re-initialisation act on whole
+    cell columns of owned particles (at the builds the stepper forces for
+    them), the initial damping on each particle: the same state on 2 ranks
+    as on 1, bitwise, with rebalancing; and each changed the state."""
+    opts = (f"add_effect={effect}", "density_filter.period_steps=20", "hydrostatic_reinit.period_steps=50")
+    one = state(tmp_path, 1, CASES / "dam_break.toml", 300, *DAM, *opts, tag=effect)
+    two = state(tmp_path, 2, CASES / "dam_break.toml", 300, *DAM, "rebalance_every=20", *opts, tag=effect + "2")
+    assert_same(one, two)
+    plain = state(tmp_path, 1, CASES / "dam_break.toml", 300, *DAM, tag="plain")
+    assert not np.array_equal(one["rho"], plain["rho"])

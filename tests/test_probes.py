@@ -141,3 +141,23 @@ def test_bad_probes_and_gauges_are_refused(entry, key, words):
     with pytest.raises(SceneError) as exc:
         from_dict(d, "still_water.toml")
     assert f"'{key}'" in str(exc.value) and words in str(exc.value), str(exc.value)
+
+
+def test_probes_and_gauges_change_nothing_in_the_flow(tmp_path):
+    """The dam break run with four probes and gauges sampling every 10 ms
+    (to t = 0.04 s) ends in the state of the run without them, bitwise."""
+    from conftest import run_scene
+    base = tomllib.loads((CASES / "dam_break.toml").read_text())
+    base["time"]["end_s"] = 0.04
+    base["output"]["snapshot_interval_s"] = 0.04
+    with_probes = dict(base, probes=[dict(name="p1", x_m=0.3, y_m=0.05, interval_s=0.01),
+                                     dict(name="p2", x_m=0.1, y_m=0.2, interval_s=0.01)],
+                       gauges=[dict(name="g1", x_m=0.2, interval_s=0.01), dict(name="g2", x_m=0.5, interval_s=0.01)])
+    states = []
+    for i, d in enumerate((base, with_probes)):
+        (tmp_path / f"r{i}").mkdir()
+        sim = run_scene(from_dict(d), folder=tmp_path / f"r{i}")
+        states.append(sim.gather_state())
+    assert (tmp_path / "r1" / "probes.h5").exists() and not (tmp_path / "r0" / "probes.h5").exists()
+    for k in ("x", "y", "vx", "vy", "rho", "id"):
+        assert np.array_equal(states[0][k], states[1][k]), k
