@@ -124,6 +124,12 @@ class SlabDecomposition:
     periodic : wrap x with period ncols * cell_size
     """
 
+    @classmethod
+    def factory(cls, comm):
+        """``factory(x0, cell, ncols, width, periodic)``: the decomposition of a
+        domain over ``comm``, as mpisph.simulation.Simulation asks for it."""
+        return lambda *a: cls(comm, *a)
+
     def __init__(self, comm, x0, cell_size, ncols, halo_width, periodic=False):
         self.comm = comm
         self.rank, self.size = comm.rank, comm.size

@@ -69,7 +69,7 @@ def run_reach(scene_text, folder, comm, log, extensions=3, prepare=None):
         (folder / "scene.toml").write_text(scene_text)
         output.write_marker(folder, "running", scene=str(folder / "scene.toml"), ranks=comm.size)
     comm.Barrier()
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), folder, log=log)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), folder, log=log)
     if prepare is not None:
         prepare(sim)
     t0 = time.perf_counter()

@@ -243,7 +243,7 @@ def run(scene, args):
         return _fail(err) if comm.rank == 0 else 2
 
     def go():
-        factory = lambda *a: SlabDecomposition(comm, *a)
+        factory = SlabDecomposition.factory(comm)
         try:
             sim = Simulation(scene, factory, folder)
         except DecompositionError as exc:       # the same verdict on every rank
@@ -329,7 +329,7 @@ def warmup():
             "time": {"end_s": 0.001},
         }, "<warmup>")
         comm = world()
-        sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+        sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
         sim.run(max_steps=2, write=False)
     import numpy as np
     from .kernels.sample import kernel_sums           # probes and gauges (outputs: not in the run above)

@@ -57,7 +57,7 @@ class ProbeRecorder:
         self.kernel = KERNELS[scene.particles.kernel]
         self.support = SUPPORT_OVER_H[self.kernel] * self.h
         ph, rho0 = scene.physics, scene.particles.rho0_kg_m3
-        self.eos = (rho0, rho0 * scene.c_s ** 2 / ph.gamma, ph.gamma)
+        self.eos = (rho0, scene.tait_b, ph.gamma)
         self.dy = scene.particles.dx_m / 4
         self.points = [self._points(kind, s) for kind, s in self.series]
         if resume is not None:

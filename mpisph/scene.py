@@ -202,6 +202,11 @@ class Scene:
     def r0(self):
         return self.walls.r0_over_dx * self.particles.dx_m
 
+    @property
+    def tait_b(self):
+        """E3's B = rho0 c_s^2 / gamma (Pa), the one place it is computed."""
+        return self.particles.rho0_kg_m3 * self.c_s ** 2 / self.physics.gamma
+
     def resolved(self):
         """Flat {"section.key": value} of every parameter (for HDF5 attributes)."""
         out = {}

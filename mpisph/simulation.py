@@ -302,7 +302,7 @@ class Simulation:
         f = self.fluid
         ph = self.scene.physics
         rho0 = self.scene.particles.rho0_kg_m3
-        integrate.tait_pressure(f.n_owned, f.rho, rho0, rho0 * self.scene.c_s ** 2 / ph.gamma, ph.gamma, f.p)
+        integrate.tait_pressure(f.n_owned, f.rho, rho0, self.scene.tait_b, ph.gamma, f.p)
         return f
 
     def _progress(self, wall, steps, psteps, t_end, final=False):

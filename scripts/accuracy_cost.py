@@ -232,7 +232,7 @@ def run_one(spec):
         out = measure(None, sc, spec)
         wall = out.pop("wall_in_reach_s")
     else:
-        sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+        sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
         steps = [0]
         sim.stepper.end_hooks.append(lambda st: steps.__setitem__(0, steps[0] + 1))
         t0 = time.perf_counter()

@@ -123,7 +123,7 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
     from mpisph.simulation import Simulation
     comm = world()
     sc = CASES[case](n_target, kernel, h_over_dx)
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None, fuse=fuse)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None, fuse=fuse)
     sim.rebalance_every = 0
     if not overlap:
         sim.stepper.overlap = False
@@ -182,7 +182,7 @@ def setup_worker(n_target, folder, mode):
         return comm.gather(row, root=0)
     comm.Barrier()
     t0 = time.perf_counter()
-    sim = Simulation(channel_scene(n_target, "gaussian", 1.2), lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(channel_scene(n_target, "gaussian", 1.2), SlabDecomposition.factory(comm), None, log=None)
     comm.Barrier()
     row.update(setup_s=time.perf_counter() - t0, rows=sim.fluid.n_owned, peak_mb=rss())
     if mode == "write":
@@ -402,7 +402,7 @@ def memory(n_target, kernel):
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     sc = channel_scene(n_target, kernel, 1.2)
     t0 = time.perf_counter()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     for _ in range(2):
         sim.stepper.step()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

@@ -77,7 +77,7 @@ def main(argv=None):
         (folder / "scene.toml").write_text(text)
     comm.Barrier()
     scene = from_dict(tomllib.loads(text), str(folder / "scene.toml"))
-    sim = Simulation(scene, lambda *args: SlabDecomposition(comm, *args), folder, log=sys.stdout)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), folder, log=sys.stdout)
     if a.checkpoint == "lattice":
         jitter(sim, a.jitter * a.dx)
         count = sim.n_global

@@ -37,7 +37,7 @@ def shear_wave(alpha, h_over_dx, t_end, records=10, kernel="gaussian", extra_eff
                     "time": {"end_s": t_end}})
     k = 2 * math.pi / L
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     f.vy[:f.n_owned] = amplitude * np.sin(k * f.x[:f.n_owned])
 

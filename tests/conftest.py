@@ -66,7 +66,7 @@ def run_scene(scene, t_end=None, max_steps=None, folder=None):
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), folder, log=None)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), folder, log=None)
     sim.run(t_end=t_end, max_steps=max_steps, write=folder is not None)
     return sim
 

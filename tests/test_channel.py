@@ -22,7 +22,7 @@ def run_channel(effects=None):
     sc.domain.x_max_m = 12.5
     sc.walls.segments = [[-0.5, 0.0, 12.5, 0.0]]
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     passed = {}
     balance = []
@@ -117,7 +117,7 @@ def test_friction_slows_the_flow_lennard_jones_alone_does_not():
         from decomposition.comm import SlabDecomposition, world
         from mpisph.simulation import Simulation
         comm = world()
-        sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+        sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
         f = sim.fluid
         v = []
         for t in (1.0, 2.0, 3.0):

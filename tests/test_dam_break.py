@@ -31,7 +31,7 @@ def front():
     b = scene.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, A + dx / 2, dx / 2, 2 * A + dx / 2
     comm = world()
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     t, xf, crossed, n = [0.0], [f.x[:f.n_owned].max()], 0, []
     while sim.stepper.t < scene.time.end_s * (1 - 1e-12):

@@ -89,7 +89,7 @@ def test_filter_and_reinit_in_a_run_keep_masses_and_hydrostatics():
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     m0 = f.mass[:f.n_owned][np.argsort(f.id[:f.n_owned])].copy()
     sim.run(max_steps=500, write=False)

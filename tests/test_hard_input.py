@@ -68,7 +68,7 @@ def test_blow_up_found_at_the_start_is_diagnosed_not_crashed():
     from mpisph.simulation import Simulation
     sc = load(CASES / "still_water.toml")
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     k = int(np.argmin(f.y[:f.n_owned] + 1e-3 * f.x[:f.n_owned]))
     f.y[k] = -0.9 * sc.r0
@@ -234,7 +234,7 @@ def test_diagnosis_reports_an_effect_it_could_not_evaluate():
     from mpisph.guard import BlowUp
     from mpisph.simulation import Simulation
     sc = load(CASES / "still_water.toml")
-    sim = Simulation(sc, lambda *a: SlabDecomposition(world(), *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(world()), None, log=None)
 
     class Broken:
         name = "broken_effect"

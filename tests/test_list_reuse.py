@@ -51,7 +51,7 @@ def simulation(scene, reuse):
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
     sim.stepper.reuse = reuse
     return sim
 

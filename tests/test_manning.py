@@ -180,7 +180,7 @@ def manning_reach(n_in, n_target=0.022, jitter_dx=0.0, t_end=10.0):
     text = des.scene_text(d, "periodic", 4.0, end_s=t_end, bed_model="manning")
     sc = from_dict(tomllib.loads(text))
     comm = world()
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     if jitter_dx:
         jitter(sim, jitter_dx * 0.1, seed=1)
     f = sim.fluid

@@ -45,7 +45,7 @@ def run_one_particle(folder, steps, **triggers):
     sc.checkpoint.wall_interval_s = 0.0
     comm = world()
     output.prepare_folder(folder, False)
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), folder, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), folder, log=None)
     for k, v in triggers.items():
         setattr(sim, k, v)
     sim.run(t_end=10.0, max_steps=steps)

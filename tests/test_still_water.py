@@ -22,7 +22,7 @@ def still_water():
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
     f = sim.fluid
     n0 = f.n_owned
     m0 = f.mass[:n0][np.argsort(f.id[:n0])].copy()

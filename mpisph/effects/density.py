@@ -83,7 +83,7 @@ class HydrostaticReinit(Effect):
         self.half_dx = 0.5 * scene.particles.dx_m
         self.rho0 = scene.particles.rho0_kg_m3
         self.gamma = scene.physics.gamma
-        self.b = self.rho0 * scene.c_s ** 2 / self.gamma
+        self.b = scene.tait_b
         self.g = abs(scene.physics.gravity_m_s2[1])
         self.weight = c.level_weight
         self.offset = 0.0                  # delta (m): the common surface offset

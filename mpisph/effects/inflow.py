@@ -50,7 +50,7 @@ class Inflow(Effect):
         support = SUPPORT_OVER_H[KERNELS[scene.particles.kernel]] * scene.h
         self.x_zone_end = self.x_in + max(support, c.controlled_zone_dx * dx)
         rho0, gamma = scene.particles.rho0_kg_m3, scene.physics.gamma
-        b = rho0 * scene.c_s ** 2 / gamma
+        b = scene.tait_b
         self.y = c.bed_y_m + dx * (np.arange(self.n_layer) + 1.0)
         surface = c.bed_y_m + dx * (self.n_layer + 0.5)
         g = abs(scene.physics.gravity_m_s2[1])

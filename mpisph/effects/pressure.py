@@ -17,7 +17,7 @@ class Pressure(Effect):
         self.support = SUPPORT_OVER_H[self.kernel] * self.h
         self.rho0 = scene.particles.rho0_kg_m3
         self.gamma = scene.physics.gamma
-        self.b = self.rho0 * scene.c_s ** 2 / self.gamma   # E3: B = rho0 c_s^2 / gamma
+        self.b = scene.tait_b                  # E3: B = rho0 c_s^2 / gamma
         self.gamma_int = whole_exponent(self.gamma)
 
     def radius(self):

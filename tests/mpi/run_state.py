@@ -40,7 +40,7 @@ def main():
     if "halo_scale" in opts:          # a deliberately wrong halo width, to show the tests catch it
         import mpisph.simulation as ms
         ms.HALO_SKIN = opts["halo_scale"] - 1.0
-    sim = Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
     if "halo_scale" in opts:
         sim.stepper.radius = 0.0      # and switch off the skin guard that would stop it first
     if opts.get("skew") and comm.size > 1:

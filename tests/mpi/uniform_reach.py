@@ -27,7 +27,7 @@ from mpisph.simulation import Simulation
 
 
 def start(args, sc, comm):
-    sim = Simulation(sc, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     if args.restart:
         _, resolved, _ = checkpoint.read(args.restart)
         diff = checkpoint.incompatible(resolved, sc)

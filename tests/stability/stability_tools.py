@@ -177,7 +177,7 @@ def new_sim(scene):
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
-    return Simulation(scene, lambda *a: SlabDecomposition(comm, *a), None, log=None)
+    return Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
 
 
 def summary(mon, t0):
