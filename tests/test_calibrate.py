@@ -96,3 +96,28 @@ def test_calibrate_reach_depth_from_discharge():
     d = calmod.reach_design(0.02, 0.01, 0.1, 0.01, q=20.0)
     assert d["depth"] == pytest.approx(cal.normal_depth(20.0, 0.02, 0.01))
     assert d["q"] == pytest.approx(20.0)
+
+
+def test_calibrate_end_to_end_with_real_reaches(tmp_path):
+    """``mpisph calibrate --model manning`` on a 2 m reach of 3 rows (real
+    runs, 4 s each): with a loose tolerance it converges in one run and
+    writes the scene; asked for 1e-6 in two runs it stops at --max-iter,
+    exits 1 and writes no scene; a non-positive --manning exits 2."""
+    from conftest import cli
+    common = ["calibrate", "--model", "manning", "--manning", "0.022", "--depth", "0.3", "--slope", "0.01",
+              "--dx", "0.1", "--length", "2", "--end-s", "4"]
+    ok = cli(common + ["--tol", "0.05", "--out", tmp_path / "ok", "--write-scene", tmp_path / "ok.toml"], timeout=600)
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    info = json.loads((tmp_path / "ok" / "calibration.json").read_text())
+    assert info["converged"] and len(info["iterations"]) == 1 and info["model"] == "manning"
+    sc = tomllib.loads((tmp_path / "ok.toml").read_text())
+    assert "manning_friction" in sc["effects"] and sc["walls"]["manning_n"] == pytest.approx(0.022)
+    assert abs(info["iterations"][0]["n"] / 0.022 - 1) < 0.05
+    tight = cli(common + ["--tol", "1e-6", "--max-iter", "2", "--out", tmp_path / "tight",
+                          "--write-scene", tmp_path / "tight.toml"], timeout=600)
+    assert tight.returncode == 1 and "not converged" in tight.stdout, tight.stdout + tight.stderr
+    assert not (tmp_path / "tight.toml").exists()
+    steps = json.loads((tmp_path / "tight" / "calibration.json").read_text())["iterations"]
+    assert len(steps) == 2 and steps[1]["c_rough"] == pytest.approx(steps[0]["c_rough"] * 0.022 / steps[0]["n"])
+    bad = cli(common[:4] + ["0", "--depth", "0.3", "--slope", "0.01", "--dx", "0.1"])
+    assert bad.returncode == 2 and "--manning must be > 0" in bad.stderr

@@ -121,3 +121,18 @@ def test_scene_text_carries_the_kernel(tmp_path):
         sc = load(path)
         assert (sc.particles.kernel, sc.particles.h_over_dx) == (kernel, hdx)
     assert "kernel" not in des.scene_text(d, "periodic", 8.0)
+
+
+@pytest.mark.parametrize("model", ["manning", "paper"])
+def test_a_designed_channel_runs(tmp_path, model):
+    """The channel scene ``design`` writes runs: 30 steps with inflow on both
+    beds, the water entering at the designed discharge."""
+    scene = tmp_path / "c.toml"
+    r = cli(["design", "--discharge", 1, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--model", model,
+             "--scene-kind", "channel", "--scene-length", 20, "--inflow-depth-ratio", 0.8, "--write-scene", scene])
+    assert r.returncode == 0, r.stderr
+    run = cli(["run", scene, "--out", tmp_path / "run", "--stop-after-steps", "30"], timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    import json
+    marker = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert marker["status"] == "stopped" and marker["step"] == 30
