@@ -23,6 +23,7 @@ KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md s
 # h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
 # the paper's n
 H_OVER_DX = 1.5
+# the Courant coefficient design writes into its scenes (time.cfl; the scene default stays 0.2)
 CFL = 0.2
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 
@@ -208,7 +209,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
              "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
              f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
-             "[time]", f"end_s = {end_s:.4g}", "",
+             "[time]", f"end_s = {end_s:.4g}", f"cfl = {CFL:g}", "",
              *([] if periodic else ["[checkpoint]", f"interval_s = {end_s / 8:.4g}", ""]),
              "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
     return "\n".join(body), info

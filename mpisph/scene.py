@@ -77,6 +77,7 @@ class Inflow:
     x_m: float = 0.0                # inflow: x of the inlet (new layers start here)
     bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
     controlled_zone_dx: float = 10.0  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
+    row_speeds_m_s: list = field(default_factory=list)  # inflow: a velocity profile, one speed per row from the bed up, scaled to carry the discharge ([]: uniform)
 
 
 @dataclass
@@ -429,13 +430,20 @@ def validate(scene: Scene, path):
             raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
         if c.controlled_zone_dx < 0:
             raise SceneError(path, "inflow.controlled_zone_dx", f"must be >= 0 (got {c.controlled_zone_dx})")
+        rows = max(1, int(round(c.depth_m / p.dx_m)))
+        if c.row_speeds_m_s:
+            speeds = _number_list(path, "inflow.row_speeds_m_s", c.row_speeds_m_s, rows)
+            if not all(v > 0 for v in speeds):
+                raise SceneError(path, "inflow.row_speeds_m_s", f"every speed must be > 0 (got {c.row_speeds_m_s})")
+            c.row_speeds_m_s = speeds
         if not d.x_min_m <= c.x_m < d.x_max_m:
             raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
         if d.periodic_x:
             raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
-        # what the inlet can deliver: layers of round(depth/dx) particles at U = q / (layers dx)
-        layers = max(1, int(round(c.depth_m / p.dx_m)))
-        u = c.discharge_m2s / (layers * p.dx_m)
+        # what the inlet can deliver: rows of round(depth/dx) particles carrying q
+        layers = rows
+        shape = c.row_speeds_m_s or [1.0]
+        u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
         if u > scene.physics.max_speed_m_s:
             raise SceneError(path, "inflow.discharge_m2s",
                              f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "

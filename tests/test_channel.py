@@ -159,3 +159,38 @@ def test_sloped_channel_lennard_jones_alone_accelerates_friction_levels_off(chan
     v_fric = np.array([r[8] for r in channel[3]])
     v_lj = np.array([r[8] for r in lj_channel[3]])
     assert v_lj[-1] > v_fric[-1] + 0.05
+
+
+def test_a_velocity_profile_at_the_inlet_carries_q_row_by_row():
+    """inflow.row_speeds_m_s (4 rows, shape 1 : 2 : 3 : 4, scaled to q = 1):
+    each row enters at its own speed with its particles dx apart, the rows
+    together carry q (1 %), ids are unique, and the controlled zone holds
+    each row at its speed."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.simulation import Simulation
+    sc = load(CASES / "channel_small.toml")
+    sc.inflow.row_speeds_m_s = [1.0, 2.0, 3.0, 4.0]
+    sc.inflow.depth_m = 0.4
+    sc.physics.max_speed_m_s = 5.0
+    sc.time.end_s = 2.0
+    sim = Simulation(sc, SlabDecomposition.factory(world()), None, log=None)
+    inflow = next(e for e in sim.effects if e.name == "inflow")
+    dx = sc.particles.dx_m
+    u = np.array(inflow.u_rows)
+    assert u == pytest.approx(np.array([1, 2, 3, 4]) * Q / (dx * 10)) and inflow.discharge_m2s() == pytest.approx(Q)
+    sim.run(t_end=2.0, write=False)
+    f = sim.fluid
+    n = f.n_owned
+    ids = f.id[:n]
+    assert len(np.unique(ids)) == n
+    c = sim.counters()
+    assert abs(c["injected"] * dx * dx / (Q * 2.0) - 1) < 0.01 + inflow.n_layer * dx * dx / (Q * 2.0)
+    # row r's k-th particle is due at k dx / u_r: by t = 2 s, 2 u_r / dx of them, within one
+    assert all(abs(k - 2.0 * ur / dx) <= 1 for k, ur in zip(inflow.counts, u))
+    row = (ids - inflow.first_id) % inflow.n_layer
+    zone = f.x[:n] < inflow.x_zone_end
+    for r in range(4):
+        sel = zone & (row == r)
+        assert sel.any() and np.all(f.vx[:n][sel] == u[r])
+        xs = np.sort(f.x[:n][sel])
+        assert np.allclose(np.diff(xs), dx, rtol=1e-9)

@@ -1,14 +1,20 @@
 """Inflow by particle layers, with a controlled-velocity zone (METHOD.md section 5).
 
-Layers of ``n_layer = round(H_in / dx)`` particles, spaced dx in the vertical
-from one dx above the bed, are injected at the inlet x_in with the inflow
-velocity U = q / (n_layer dx) and hydrostatic density.  Layer k is due at
-t_k = k dx / U and is placed at x_in + U (t - t_k), so consecutive layers are
-exactly dx apart and the injected discharge is q.  Every rank follows the same
-schedule; the rank owning x_in adds the particles.  Ids continue after the
-initial particles: id = n_initial + k n_layer + row, whatever the rank count.
+Rows of particles, ``n_layer = round(H_in / dx)`` of them, spaced dx in the
+vertical from one dx above the bed, are injected at the inlet x_in with
+hydrostatic density.  Row r moves at u_r: the inflow velocity
+U = q / (n_layer dx) in every row (the paper's), or, with
+``inflow.row_speeds_m_s``, a given velocity profile scaled to carry q
+(sum_r u_r dx = q; for example the developed profile of a periodic reach of
+the same channel, so that the water enters with the shear it will have and
+the channel need not develop it from a plug).  Row r's k-th particle is due
+at t_k = k dx / u_r and placed at x_in + u_r (t - t_k), so a row's particles
+are exactly dx apart and the injected discharge is q.  Every rank follows
+the same schedule; the rank owning x_in adds the particles.  Ids continue
+after the initial particles: id = n_initial + k n_layer + r, whatever the
+rank count.
 
-Particles upstream of x_in + L_zone move at (U, 0): their velocity is set
+Particles upstream of x_in + L_zone move at (u_r, 0): their velocity is set
 after every Runge-Kutta stage.  L_zone is at least the kernel support (the
 inlet buffer: the injected layers have no water upstream of them and would be
 pushed back by the pressure deficit otherwise), and ``inflow.controlled_zone_dx``
@@ -25,18 +31,26 @@ from .base import Effect
 
 
 @pjit
-def impose_velocity(n, x_zone_end, u, x, vx, vy):
+def impose_velocity(n, x_zone_end, u_rows, first_id, ids, x, vx, vy):
+    """Particles upstream of the zone's end move at their row's speed (the
+    row from the id; particles older than the inflow's, at the rows' mean)."""
+    n_layer = len(u_rows)
+    mean = 0.0
+    for r in range(n_layer):
+        mean += u_rows[r]
+    mean /= n_layer
     for i in prange(n):
         if x[i] < x_zone_end:
-            vx[i] = u
+            k = ids[i] - first_id
+            vx[i] = u_rows[k % n_layer] if k >= 0 else mean
             vy[i] = 0.0
 
 
 class Inflow(Effect):
     name = "inflow"
     writes = ("x", "y", "vx", "vy", "rho", "mass", "id")
-    # the schedule: layer k is due at t_base + (k - k_base) dx / U; ids follow from k
-    state_same = ("layers", "u", "period", "t_base", "k_base")
+    # the schedule: row r's k-th particle is due at t_base[r] + (k - k_base[r]) dx / u[r]
+    state_same = ("counts", "u_rows", "t_base_rows", "k_base_rows")
 
     def __init__(self, scene):
         super().__init__(scene)
@@ -44,8 +58,8 @@ class Inflow(Effect):
         dx = scene.particles.dx_m
         self.dx = dx
         self.n_layer = max(1, int(round(c.depth_m / dx)))
-        self.u = c.discharge_m2s / (self.n_layer * dx)
-        self.period = dx / self.u
+        shape = np.array(c.row_speeds_m_s, float) if c.row_speeds_m_s else np.ones(self.n_layer)
+        self.u_rows = list(shape * c.discharge_m2s / (dx * shape.sum()))
         self.x_in = c.x_m
         support = SUPPORT_OVER_H[KERNELS[scene.particles.kernel]] * scene.h
         self.x_zone_end = self.x_in + max(support, c.controlled_zone_dx * dx)
@@ -57,51 +71,85 @@ class Inflow(Effect):
         self.rho = np.array([tait_density(rho0 * g * (surface - y), rho0, b, gamma) for y in self.y])
         self.mass = self.rho * dx * dx
         self.first_id = None        # set by the simulation: the number of initial particles
-        self.layers = 0             # layers injected so far (same on every rank)
-        # the schedule: layer k is due at t_base + (k - k_base) period (set_discharge re-bases it)
-        self.t_base = 0.0
-        self.k_base = 0
+        self.counts = [0] * self.n_layer        # particles injected so far, per row (same on every rank)
+        self.t_base_rows = [0.0] * self.n_layer
+        self.k_base_rows = [0] * self.n_layer
+
+    @property
+    def u(self):
+        """The mean inflow velocity q / (n_layer dx)."""
+        return float(np.mean(self.u_rows))
+
+    @property
+    def layers(self):
+        """Particles injected in the bottom row (with a uniform inflow: the layers)."""
+        return self.counts[0]
 
     def attach(self, sim):
         self.first_id = sim.n_global
 
     def discharge_m2s(self):
-        return self.n_layer * self.dx * self.u
+        return self.dx * float(np.sum(self.u_rows))
 
     def set_discharge(self, q, t):
-        """Change the unit discharge to q from time t on (same layer depth, so U = q / (n_layer dx)).
+        """Change the unit discharge to q from time t on (the same rows and
+        profile shape: every u_r scaled by q / q_old).
 
-        The schedule is re-based so that the next layer is due when the last
-        one injected, moving at the new U through the controlled zone, is dx
-        downstream of the inlet: layers stay exactly dx apart across the change.
-        Call it between steps, with t the stepper's time, on every rank.
+        Each row's schedule is re-based so that its next particle is due when
+        its last one, moving at the new speed through the controlled zone, is
+        dx downstream of the inlet: rows stay exactly dx apart across the
+        change.  Call it between steps, with t the stepper's time, on every rank.
         """
-        last_k = self.layers - 1
-        x_last = self.x_in + self.u * (t - (self.t_base + (last_k - self.k_base) * self.period))
-        self.u = q / (self.n_layer * self.dx)
-        self.period = self.dx / self.u
-        self.t_base = t + max(0.0, self.x_in + self.dx - x_last) / self.u
-        self.k_base = self.layers
+        scale = q / self.discharge_m2s()
+        for r in range(self.n_layer):
+            last_x = self._x(r, self.counts[r] - 1, t)
+            self.u_rows[r] *= scale
+            self.t_base_rows[r] = t + max(0.0, self.x_in + self.dx - last_x) / self.u_rows[r]
+            self.k_base_rows[r] = self.counts[r]
+
+    def _x(self, r, k, t):
+        """Where row r's k-th particle is at time t."""
+        u = self.u_rows[r]
+        return self.x_in + u * (t - (self.t_base_rows[r] + (k - self.k_base_rows[r]) * (self.dx / u)))
+
+    def _due(self, r, t):
+        """How many particles of row r are due by time t."""
+        if t <= 0 and self.counts[r] > 0:
+            return self.counts[r]
+        if t <= 0:
+            return 1
+        period = self.dx / self.u_rows[r]
+        return self.k_base_rows[r] + int(math.floor((t - self.t_base_rows[r]) / period * (1 + 1e-12))) + 1
 
     def begin_step(self, stepper):
         f, d = stepper.fluid, stepper.decomp
         t = stepper.t
-        due = self.k_base + int(math.floor((t - self.t_base) / self.period * (1 + 1e-12))) + 1 \
-            if t > 0 or self.layers == 0 else 0
+        due = [self._due(r, t) for r in range(self.n_layer)]
         mine = bool(d.owns(np.array([self.x_in]))[0])
-        while self.layers < due:
-            k = self.layers
+        while any(self.counts[r] < due[r] for r in range(self.n_layer)):
+            rows = [r for r in range(self.n_layer) if self.counts[r] < due[r]
+                    and self.counts[r] == min(self.counts[q] for q in range(self.n_layer) if self.counts[q] < due[q])]
             if mine:
-                x = self.x_in + self.u * (t - (self.t_base + (k - self.k_base) * self.period))
-                ids = self.first_id + k * self.n_layer + np.arange(self.n_layer, dtype=np.int64)
-                n = self.n_layer
-                f.append_owned([np.full(n, x), self.y.copy(), np.full(n, self.u), np.zeros(n),
-                                self.rho.copy(), self.mass.copy()], ids)
-            self.layers += 1
+                k = np.array([self.counts[r] for r in rows], np.int64)
+                idx = np.array(rows, np.int64)
+                x = np.array([self._x(r, self.counts[r], t) for r in rows])
+                u = np.array([self.u_rows[r] for r in rows])
+                f.append_owned([x, self.y[idx].copy(), u, np.zeros(len(rows)), self.rho[idx].copy(),
+                                self.mass[idx].copy()], self.first_id + k * self.n_layer + idx)
+            for r in rows:
+                self.counts[r] += 1
 
     def constrain(self, ctx):
         f = ctx.fluid
-        impose_velocity(f.n_owned, self.x_zone_end, self.u, f.x, f.vx, f.vy)
+        impose_velocity(f.n_owned, self.x_zone_end, np.array(self.u_rows), self.first_id, f.id, f.x, f.vx, f.vy)
 
     def counters(self):
-        return {"injected": self.layers * self.n_layer, "injected_mass_kg": self.layers * float(self.mass.sum())}
+        return {"injected": int(sum(self.counts)),
+                "injected_mass_kg": float(sum(c * m for c, m in zip(self.counts, self.mass)))}
+
+    def set_state(self, same, summed):
+        if "layers" in same:           # a checkpoint of the uniform schedule, before the rows had their own
+            n = self.n_layer
+            same = dict(counts=[int(same["layers"])] * n, u_rows=[float(same["u"])] * n,
+                        t_base_rows=[float(same["t_base"])] * n, k_base_rows=[int(same["k_base"])] * n)
+        super().set_state(same, summed)
