@@ -12,6 +12,10 @@ outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
   by E8 with the bed slope (the uniform-flow reading) and with the energy
   grade line's slope (the gradually-varied one), and the largest departure
   of a sub-reach's n from the reach's;
+* :func:`layer_profile` and :func:`row_speeds`: a periodic reach's mean
+  velocity in layers of dx above the bed (its last snapshots), and the
+  speeds of an inflow's rows taken from it (``inflow.row_speeds_m_s``: a
+  channel fed with the profile its reach developed);
 * :func:`normal_depth_profile`: the depth a 1D gradually-varied-flow model
   with Manning's n gives along the channel from the inlet's depth
   (dH/dx = (S0 - S_f) / (cos(theta) - Fr^2), S_f = n^2 q^2 / H^(10/3)), the
@@ -180,3 +184,36 @@ def normal_depth_profile(q, n, slope, x, h0, g=9.81, theta=None):
             break
         out[i] = h
     return out
+
+
+def layer_profile(snapshots, bed_y=0.0, last=2):
+    """(z, u): the mean height above the bed and the mean vx of the particles
+    in each layer of dx above ``bed_y``, over the last ``last`` snapshots of
+    ``snapshots`` (a periodic reach's ``snapshots.h5``: every particle is in
+    its uniform flow); empty layers left out."""
+    try:
+        with h5py.File(snapshots, "r") as h:
+            dx = json.loads(h.attrs["scene_json"])["particles"]["dx_m"]
+            names = sorted(k for k in h if k.startswith("snap_"))[-last:]
+            y = np.concatenate([h[k]["y"][:] for k in names]) - bed_y
+            vx = np.concatenate([h[k]["vx"][:] for k in names])
+    except (OSError, KeyError, ValueError) as exc:
+        raise ProfileError(f"{snapshots} is not a readable mpisph snapshots file: {exc}") from None
+    if not names:
+        raise ProfileError(f"{snapshots} holds no snapshots")
+    layer = np.floor(y / dx).astype(np.int64)
+    ok = layer >= 0
+    nz = int(layer[ok].max()) + 1
+    count = np.bincount(layer[ok], minlength=nz)
+    keep = count > 0
+    z = np.bincount(layer[ok], y[ok], nz)[keep] / count[keep]
+    u = np.bincount(layer[ok], vx[ok], nz)[keep] / count[keep]
+    return z, u
+
+
+def row_speeds(z, u, rows, dx):
+    """The profile (z, u) at an inflow's rows, (k + 1) dx above the bed for
+    k = 0 .. rows - 1 (linear between the layers' mean heights, the end
+    layers' speeds beyond them), to 4 significant figures."""
+    y = (np.arange(rows) + 1.0) * dx
+    return [float(f"{v:.4g}") for v in np.interp(y, z, u)]

@@ -13,6 +13,7 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 
 from . import __version__
 from .launch import warn_crowding
@@ -60,6 +61,9 @@ def _parser():
                    help="a channel scene is fed at R times the normal depth (default 1; 0.8-0.85 lets the "
                         "channel find its own depth)")
     d.add_argument("--scene-end", type=float, metavar="S", help="simulated time of the written scene (s)")
+    d.add_argument("--inflow-profile", metavar="REACH_RUN",
+                   help="feed a channel scene with the velocity profile of this periodic reach's run "
+                        "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
     k = sub.add_parser("calibrate", help="find C_rough for a target Manning n by short periodic-reach runs")
     k.add_argument("--manning", type=float, required=True, metavar="N", help="target Manning n")
     k.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
@@ -157,9 +161,16 @@ def design(args):
                      f"n = {args.manning}, S0 = {args.slope} at dx = {d['dx']:.3g} m")
     print(des.report(d, args.lengths, args.model))
     if args.write_scene:
-        from pathlib import Path
+        speeds = None
+        if args.inflow_profile:
+            from .channel import ProfileError, layer_profile, row_speeds
+            try:
+                z, u = layer_profile(Path(args.inflow_profile) / "snapshots.h5")
+            except ProfileError as exc:
+                return _fail(f"--inflow-profile: {exc}")
+            speeds = row_speeds(z, u, max(1, round(args.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
         text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
-                              inflow_ratio=args.inflow_depth_ratio)
+                              inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds)
         path = Path(args.write_scene)
         try:
             load_check = path.with_suffix(path.suffix + ".tmp")

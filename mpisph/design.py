@@ -141,7 +141,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
                extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian",
-               bed_model="paper", inflow_ratio=1.0):
+               bed_model="paper", inflow_ratio=1.0, row_speeds=None):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
@@ -153,7 +153,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     design's C_rough, "manning" the Manning bed (mpisph.effects.manning) with
     the design's ``manning_in``; a channel is fed at ``inflow_ratio`` times
     the normal depth (whole particle rows), and checkpoints every eighth of
-    its run."""
+    its run; ``row_speeds`` (one per inflow row) is the inflow's velocity
+    profile, scaled to carry q (mpisph.channel.row_speeds)."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
@@ -161,7 +162,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     top = 0.5 * dx + rows * dx
     periodic = kind == "periodic"
     rows_in = max(1, round(inflow_ratio * depth / dx))
-    v_max = SPEED_MARGIN * (v if periodic else max(v, d["q"] / (rows_in * dx)))
+    u_in = d["q"] / (rows_in * dx) * (max(row_speeds) / (sum(row_speeds) / len(row_speeds)) if row_speeds else 1.0)
+    v_max = SPEED_MARGIN * (v if periodic else max(v, u_in))
     if length_m is None:
         length_m = max(10.0, 4.0 * depth) if periodic else 400.0
     cols = max(1, round(length_m / dx))
@@ -204,7 +206,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
                  f"y_max_m = {top:.6g}", f"vx_m_s = {v:.4g}", ""]
     else:
         body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * dx:.6g}",
-                 "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}", "",
+                 "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}",
+                 *([f"row_speeds_m_s = [{', '.join(f'{v:g}' for v in row_speeds)}]"] if row_speeds else []), "",
                  "[outflow]", f"x_m = {length_m:g}", ""]
     body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
              "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",

@@ -69,3 +69,37 @@ def test_uniform_reach_stops_at_a_step_in_depth_and_spread_sees_a_sub_reach():
     r = reach_n(table(x, h2, q), 80.0, 190.0, S0, G)
     n_sub = 0.63 ** (2 / 3) * 0.1 / (q / 0.63)
     assert r["spread"] == pytest.approx(n_sub / r["n_e8"] - 1, rel=1e-6)
+
+
+def test_layer_profile_and_row_speeds_of_a_reach(tmp_path):
+    """A reach's snapshots with vx = 2 + y (y in m) in layers of dx = 0.1 m:
+    each layer's mean height and speed, and the speeds of 4 inflow rows at
+    0.1 .. 0.4 m read off it; ``design --inflow-profile`` writes them."""
+    import json
+
+    import h5py
+
+    from conftest import cli
+    from mpisph.channel import layer_profile, row_speeds
+    rng = np.random.default_rng(0)
+    path = tmp_path / "snapshots.h5"
+    with h5py.File(path, "w") as h:
+        h.attrs["scene_json"] = json.dumps({"particles": {"dx_m": 0.1}})
+        for k in range(3):
+            y = rng.uniform(0.0, 0.6, 3000)
+            g = h.create_group(f"snap_{k:05d}")
+            g["y"], g["vx"] = y, 2.0 + y
+    z, u = layer_profile(path)
+    assert len(z) == 6 and np.allclose(u, 2.0 + z)
+    assert np.all(np.abs(z - (np.arange(6) + 0.5) * 0.1) < 0.01)
+    assert row_speeds(z, u, 4, 0.1) == pytest.approx([2.1, 2.2, 2.3, 2.4], abs=1e-3)
+    r = cli(["design", "--discharge", 1, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
+             "--scene-length", 20, "--inflow-profile", tmp_path, "--write-scene", tmp_path / "c.toml"])
+    assert r.returncode == 0, r.stderr
+    from mpisph.scene import load
+    sc = load(tmp_path / "c.toml")
+    rows = round(float(cal.normal_depth(1, 0.02, S0)) / 0.1)
+    assert sc.inflow.row_speeds_m_s == pytest.approx(row_speeds(z, u, rows, 0.1))
+    bad = cli(["design", "--discharge", 1, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
+               "--inflow-profile", tmp_path / "none", "--write-scene", tmp_path / "d.toml"])
+    assert bad.returncode == 2 and "--inflow-profile" in bad.stderr and not (tmp_path / "d.toml").exists()
