@@ -23,8 +23,9 @@ KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md s
 # h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
 # the paper's n
 H_OVER_DX = 1.5
-# the Courant coefficient design writes into its scenes (time.cfl; the scene default stays 0.2)
-CFL = 0.2
+# the Courant coefficient design writes into its scenes (time.cfl; the scene default stays 0.2):
+# the ladder of docs/accuracy_cost.md found 0.3 within the noise of every measure, 0.4 not
+CFL = 0.3
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 
 
