@@ -356,6 +356,10 @@ def validate(scene: Scene, path):
             raise SceneError(path, "effects", f"unknown effect {e!r}; known: {', '.join(EFFECTS)}")
     if len(set(effects)) != len(effects):
         raise SceneError(path, "effects", "lists an effect twice")
+    for e in effects:
+        for need, why in EFFECTS[e].requires.items():
+            if need not in effects:
+                raise SceneError(path, "effects", f"{e!r} {why}: add {need!r}")
     p, w, d, ph, t = scene.particles, scene.walls, scene.domain, scene.physics, scene.time
     if not p.dx_m > 0:
         raise SceneError(path, "particles.dx_m", f"must be > 0 (got {p.dx_m})")
@@ -548,8 +552,7 @@ def _validate_samplers(scene, path):
 
 
 def _validate_bed(scene, path):
-    """The friction walls: one model at a time, the Manning bed's n, its
-    neighbours and its bed."""
+    """The friction walls: one model at a time, the Manning bed's n and its bed."""
     effects, w = scene.effects, scene.walls
     if "friction" in effects and "manning_friction" in effects:
         raise SceneError(path, "effects", "names both 'friction' (the paper's E17, walls.c_rough) and "
@@ -558,10 +561,6 @@ def _validate_bed(scene, path):
         raise SceneError(path, "walls.manning_n", f"must be >= 0 (got {w.manning_n})")
     if "manning_friction" not in effects:
         return
-    for need, why in (("pressure", "reads the water column through the pressure effect's halo"),
-                      ("lennard_jones_walls", "acts on the band the bed's Lennard-Jones wall holds")):
-        if need not in effects:
-            raise SceneError(path, "effects", f"'manning_friction' {why}: add '{need}'")
     from .effects.manning import UP_FACING, bed_segments
     if len(bed_segments(w.segments)) == 0:
         raise SceneError(path, "walls.segments", f"'manning_friction' needs a bed: a segment whose fluid side "

@@ -47,6 +47,7 @@ import time
 import numpy as np
 
 from . import guard
+from .effects.base import Effect
 from .kernels import grid as kgrid
 from .kernels import integrate
 from .kernels import neighbours
@@ -102,8 +103,10 @@ class Stepper:
         # fields read from neighbours: the union over the active effects
         self.halo_fields = tuple(dict.fromkeys(f for e in effects for f in e.reads))
         self.needs_walls = any(e.reads_walls for e in effects)
-        self.pair_effects = [e for e in effects if e.provides("pair_rates")]
-        self.rate_hooks = [e.rates for e in effects if e.provides("rates")]
+        # each hook of Effect.HOOKS: the bound methods of the effects that provide it, in the scene's order
+        hooks = {name: [getattr(e, name) for e in effects if e.provides(name)] for name in Effect.HOOKS}
+        self.pair_effects = [hook.__self__ for hook in hooks["pair_rates"]]
+        self.rate_hooks = hooks["rates"]
         # list radii: interaction radius plus the halo's skin (kept while no
         # pair can have closed by the skin since the build, see _rebuild_due)
         skin = decomp.width - self.radius
@@ -118,13 +121,13 @@ class Stepper:
         self._halo_due = False        # the halo's values are older than the positions
         self._edits = -1              # fluid.edits at the last build
         self._built = (np.zeros(0), np.zeros(0))     # owned positions at the last build
-        self.owned_due = [e.owned_pass_due for e in effects if e.provides("owned_pass")]
+        self.owned_due = [hook.__self__.owned_pass_due for hook in hooks["owned_pass"]]
         self.before_build = []        # callables run before a build's migration (the rebalancer)
-        self.dt_hooks = [e.dt_limit for e in effects if e.provides("dt_limit")]
-        self.begin_hooks = [e.begin_step for e in effects if e.provides("begin_step")]
-        self.constrain_hooks = [e.constrain for e in effects if e.provides("constrain")]
-        self.owned_hooks = [e.owned_pass for e in effects if e.provides("owned_pass")]
-        self.end_hooks = [e.end_step for e in effects if e.provides("end_step")]
+        self.dt_hooks = hooks["dt_limit"]
+        self.begin_hooks = hooks["begin_step"]
+        self.constrain_hooks = hooks["constrain"]
+        self.owned_hooks = hooks["owned_pass"]
+        self.end_hooks = hooks["end_step"]
         self.walls_global = walls_global
         self.timers = timers if timers is not None else {}
         self.t = 0.0

@@ -7,6 +7,8 @@ class Effect:
     reads = ()          # fluid fields read from neighbours (halo fields)
     reads_walls = False  # needs the wall particles near slab faces
     writes = ()         # rate arrays it adds to
+    # effects this one needs in the scene, with why: the scene is refused without them (scene.validate)
+    requires = {}
 
     def __init__(self, scene):
         self.scene = scene

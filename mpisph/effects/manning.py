@@ -54,6 +54,8 @@ class ManningFriction(Effect):
     reads = ("x", "y", "vx", "vy", "rho", "mass")
     state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     writes = ("ax", "ay")
+    requires = {"pressure": "reads the water column through the pressure effect's halo",
+                "lennard_jones_walls": "acts on the band the bed's Lennard-Jones wall holds"}
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -20,6 +20,7 @@ class WallPressure(Effect):
     state_summed = ("impulse",)
     reads_walls = True
     writes = ("drho", "ax", "ay")
+    requires = {"pressure": "reads p, which the pressure effect computes"}
 
     def __init__(self, scene):
         super().__init__(scene)
