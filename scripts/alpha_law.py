@@ -47,6 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from mpisph import reference as ref  # noqa: E402
 from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
 
 
@@ -136,21 +137,11 @@ def experiment(folder):
 
 def paper_row(c_rough, q, alpha=None):
     """(n, a/v*) of the paper's row, as scripts/table1.py compares them: the
-    Table 1 row of C_rough and q (alpha None: its n column), or the Table 2
-    row of alpha, C_rough and q (E8 with the paper's H: Table 2 gives no n);
-    NaN where the paper has no such row."""
-    name = "table1_calibration.csv" if alpha is None else "table2_calibration.csv"
-    with open(ROOT / "cases" / "reference" / name) as fh:
-        for r in csv.DictReader(fh):
-            r = {k: float(v) for k, v in r.items()}
-            if abs(r["c_rough"] - c_rough) > 1e-12 or abs(r["q_m2s"] - q) > 1e-12:
-                continue
-            if "manning_n" in r:
-                return r["manning_n"], r["a_ms"] / r["u_star_ms"]
-            if abs(r["alpha"] - alpha) < 1e-12:
-                h = r["depth_m"]
-                return h ** (2 / 3) * 0.01 ** 0.5 / (q / h), r["a_over_u_star"]
-    return math.nan, math.nan
+    Table 1 row of C_rough and q (alpha None), or the Table 2 row of alpha,
+    C_rough and q (mpisph.reference.paper_n: E8 with the paper's H where the
+    table gives no n); NaN where the paper has no such row."""
+    row = ref.paper_row(1, c_rough, q) if alpha is None else ref.paper_row(2, alpha, c_rough, q)
+    return (math.nan, math.nan) if row is None else (ref.paper_n(row), ref.paper_a_over_u_star(row))
 
 
 COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), ("h_over_dx", "{:g}"),
@@ -160,19 +151,12 @@ COLUMNS = [("run", "{}"), ("alpha", "{:g}"), ("effects", "{}"), ("dx", "{:g}"), 
            ("band_per_m", "{:.1f}"), ("layers", "{}"), ("c_rough", "{:g}")]
 
 
-def paper_points(c_rough, q, s0=0.01):
+def paper_points(c_rough, q):
     """(alpha, n, a/v*) of the paper for C_rough and q: Table 2 rows and the
-    Table 1 row (alpha = 0.01), n from E8 with the paper's H."""
-    pts = []
-    for name, alpha in (("table2_calibration.csv", None), ("table1_calibration.csv", 0.01)):
-        with open(ROOT / "cases" / "reference" / name) as fh:
-            for r in csv.DictReader(fh):
-                r = {k: float(v) for k, v in r.items()}
-                if abs(r["c_rough"] - c_rough) > 1e-12 or abs(r["q_m2s"] - q) > 1e-12:
-                    continue
-                h = r["depth_m"]
-                a = r.get("a_over_u_star", r.get("a_ms", math.nan) / r["u_star_ms"])
-                pts.append((r.get("alpha", alpha), h ** (2 / 3) * s0 ** 0.5 / (q / h), a))
+    Table 1 row (alpha = 0.01), n by mpisph.reference.paper_n."""
+    pts = [(r["alpha"] if t == 2 else 0.01, ref.paper_n(r), ref.paper_a_over_u_star(r))
+           for t in (2, 1) for r in ref.paper_rows(t)
+           if abs(r["c_rough"] - c_rough) <= 1e-12 and abs(r["q_m2s"] - q) <= 1e-12]
     return sorted(pts)
 
 
@@ -200,9 +184,9 @@ def plot(rows, png):
     plt.rcParams["axes.prop_cycle"] = plt.cycler(color=plt.get_cmap("tab20").colors)
     fig, axes = plt.subplots(len(flows), 2, figsize=(11, 4 * len(flows)), squeeze=False)
     for (a1, a2), (c_rough, q) in zip(axes, flows):
-        ref = paper_points(c_rough, q)
+        paper = paper_points(c_rough, q)
         for ax, k in ((a1, 1), (a2, 2)):
-            ax.plot([p[0] for p in ref], [p[k] for p in ref], "ks-", lw=2, label="paper")
+            ax.plot([p[0] for p in paper], [p[k] for p in paper], "ks-", lw=2, label="paper")
         groups = {}
         for r in rows:
             if (r["c_rough"], r["q"]) == (c_rough, q):

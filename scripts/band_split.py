@@ -38,18 +38,17 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "scripts"))
 
 from mpisph import analysis  # noqa: E402
 from mpisph import calibration as cal  # noqa: E402
-import table1  # noqa: E402
+from mpisph import reference as ref  # noqa: E402
 
 
 def paper_row(c_rough, q):
-    for r in table1.read_table(1):
-        if math.isclose(r["c_rough"], c_rough) and math.isclose(r["q_m2s"], q):
-            return r
-    raise analysis.AnalysisError(f"no row C_rough {c_rough:g}, q {q:g} in {table1.TABLES[1]}")
+    row = ref.paper_row(1, c_rough, q)
+    if row is None:
+        raise analysis.AnalysisError(f"no row C_rough {c_rough:g}, q {q:g} in {ref.PAPER_TABLES[1]}")
+    return row
 
 
 def split(h_s, v_s, vb_s, z_b, paper, slope, g=cal.G):

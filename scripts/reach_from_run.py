@@ -68,7 +68,7 @@ def main(argv=None):
     from mpisph.scene import from_dict
     from mpisph.simulation import Simulation
     comm = world()
-    row = table1.pick(table1.read_table(1), [a.row], 1)[0]
+    row = table1.pick([a.row], 1)[0]
     text = table1.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
                               sound_speed_factor=a.sound_speed_factor)
     folder = Path(a.out)

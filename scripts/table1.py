@@ -36,29 +36,24 @@ sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402
 from mpisph import design as des  # noqa: E402
+from mpisph import reference as ref  # noqa: E402
 from mpisph.scene import with_settings  # noqa: E402
 
-S0 = 0.01
-TABLES = {1: ROOT / "cases" / "reference" / "table1_calibration.csv",
-          2: ROOT / "cases" / "reference" / "table2_calibration.csv"}
+S0 = ref.PAPER_SLOPE
 
 
-def read_table(which):
-    with open(TABLES[which]) as fh:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
-
-
-def pick(rows, keys, which):
+def pick(keys, which):
+    """The paper's rows named by ``keys`` (C_rough:q, or alpha:C_rough:q for Table 2)."""
     out = []
     for key in keys:
         parts = [float(p) for p in key.split(":")]
-        names = ("c_rough", "q_m2s") if which == 1 else ("alpha", "c_rough", "q_m2s")
+        names = ref.ROW_KEYS[which]
         if len(parts) != len(names):
             raise SystemExit(f"table1.py: error: row {key!r}: expected {':'.join(names)}")
-        hit = [r for r in rows if all(abs(r[n] - p) <= 1e-12 * max(1, abs(p)) for n, p in zip(names, parts))]
-        if not hit:
-            raise SystemExit(f"table1.py: error: no row {key!r} in {TABLES[which]}")
-        out.append(hit[0])
+        row = ref.paper_row(which, *parts)
+        if row is None:
+            raise SystemExit(f"table1.py: error: no row {key!r} in {ref.PAPER_TABLES[which]}")
+        out.append(row)
     return out
 
 
@@ -133,7 +128,7 @@ def main(argv=None):
     from decomposition.comm import world
     from mpisph.analysis import AnalysisError, analyse
     comm = world()
-    rows = pick(read_table(a.table), a.rows, a.table)
+    rows = pick(a.rows, a.table)
     out = Path(a.out)
     results = []
     for row in rows:
@@ -166,11 +161,11 @@ def main(argv=None):
             n_sim = res["manning_n"]
             h_sim = float(cal.normal_depth(row["q_m2s"], n_sim, S0))
             v_paper = row["q_m2s"] / row["depth_m"]
-            n_paper = row["manning_n"] if "manning_n" in row else float(cal.manning_n(row["depth_m"], v_paper, S0))
+            n_paper = ref.paper_n(row)
             r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=v_paper, n_sim=n_sim, n_paper=n_paper,
                      n_err=n_sim / n_paper - 1, H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
-                     a_over_u_star_paper=row.get("a_over_u_star", row.get("a_ms", math.nan) / row["u_star_ms"]),
+                     a_over_u_star_paper=ref.paper_a_over_u_star(row),
                      friction_share=(res["bed"] or {}).get("friction_share", math.nan),
                      e7=(res["bed"] or {}).get("e7", math.nan))
         results.append(r)
@@ -232,7 +227,7 @@ def write_outputs(results, a):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
         fig, ax = plt.subplots(figsize=(8.5, 4.5))
-        paper = read_table(a.table)
+        paper = ref.paper_rows(a.table)
         groups = sorted({r["c_rough"] for r in paper}) if a.table == 1 else sorted({r["alpha"] for r in paper})
         key = "c_rough" if a.table == 1 else "alpha"
         ycol = "manning_n" if a.table == 1 else "a_over_u_star"

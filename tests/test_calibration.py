@@ -1,24 +1,22 @@
 """The calibration relations (E7-E13, E19-E31) against hand-worked values and
 the paper's Table 1 (cases/reference)."""
-import csv
 import math
 
 import numpy as np
 import pytest
 
 from mpisph import calibration as cal
-from conftest import REFERENCE
+from mpisph import reference as ref
 
 S0 = 0.01
 
 
 def table1():
-    with open(REFERENCE / "table1_calibration.csv") as fh:
-        return [{k: float(v) for k, v in r.items()} for r in csv.DictReader(fh)]
+    return ref.paper_rows(1)
 
 
 def row(c_rough, q):
-    return next(r for r in table1() if r["c_rough"] == c_rough and r["q_m2s"] == q)
+    return ref.paper_row(1, c_rough, q)
 
 
 def test_manning_n_by_hand():

@@ -10,7 +10,8 @@ import math
 import pytest
 
 from mpisph import design
-from conftest import REFERENCE, ROOT, mpirun, script
+from mpisph import reference as ref
+from conftest import ROOT, mpirun, script
 
 
 def test_row_0006_q1_within_5_percent(tmp_path):
@@ -22,12 +23,11 @@ def test_row_0006_q1_within_5_percent(tmp_path):
     with open(tmp_path / "t1.csv") as fh:
         (row,) = list(csv.DictReader(fh))
     assert not row["error"], row["error"]              # the analysis found the reach steady
-    with open(REFERENCE / "table1_calibration.csv") as fh:
-        paper = next(p for p in csv.DictReader(fh) if float(p["c_rough"]) == 0.006 and float(p["q_m2s"]) == 1)
-    assert float(row["H_paper"]) == float(paper["depth_m"])
+    paper = ref.paper_row(1, 0.006, 1)
+    assert float(row["H_paper"]) == paper["depth_m"]
     # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
     assert abs(float(row["H_err"])) <= 0.05
-    assert float(row["n_sim"]) == pytest.approx(float(paper["manning_n"]), rel=0.08)
+    assert float(row["n_sim"]) == pytest.approx(paper["manning_n"], rel=0.08)
     # scripts/band_split.py on the same reach: its parts add up to this n error,
     # and the band holds the 1.67-1.79 rows of every Table 1 row (docs/table1.md)
     s = script("band_split").reach(out / "row_0.006_1", last=3)
