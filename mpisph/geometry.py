@@ -49,15 +49,15 @@ def lattice_column_counts(blocks, dx, x0, cell, ncols):
     return counts
 
 
-def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity, x_lo=-np.inf, x_hi=np.inf):
+def fluid_blocks(blocks, dx, rho0, tait_b, gamma, gravity, x_lo=-np.inf, x_hi=np.inf):
     """Fluid particles at the centres of a dx lattice filling each block,
     those with x_lo <= x < x_hi (whole lattice columns), with their ids.
 
     Density is hydrostatic below the block's top (its free surface):
     p = rho0 |g_y| (y_top - y), rho from the inverse of E3; mass = rho dx^2,
-    so each particle starts with the volume dx^2.
+    so each particle starts with the volume dx^2; ``tait_b`` is E3's B
+    (Scene.tait_b).
     """
-    b_tait = rho0 * c_s ** 2 / gamma
     gy = abs(gravity[1])
     parts, first_id = [], 0
     for b in blocks:
@@ -68,7 +68,7 @@ def fluid_blocks(blocks, dx, rho0, c_s, gamma, gravity, x_lo=-np.inf, x_hi=np.in
         x = xc[ix.ravel()]
         y = b.y_min_m + (iy.ravel() + 0.5) * dx
         p = rho0 * gy * (b.y_max_m - y)
-        rho = rho0 * (1.0 + p / b_tait) ** (1.0 / gamma)          # E3 inverted
+        rho = rho0 * (1.0 + p / tait_b) ** (1.0 / gamma)          # E3 inverted
         parts.append(dict(x=x, y=y, vx=np.full_like(x, b.vx_m_s), vy=np.full_like(x, b.vy_m_s),
                           rho=rho, mass=rho * dx * dx, id=first_id + ix.ravel() * ny + iy.ravel()))
         first_id += nx * ny

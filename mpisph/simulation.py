@@ -82,7 +82,7 @@ class Simulation:
         d.balance(counts)
         lo = -math.inf if d.rank == 0 else d.x_lo          # the end slabs own what lies beyond the ends
         hi = math.inf if d.rank == d.size - 1 else d.x_hi
-        init = geometry.fluid_blocks(sc.fluid, p.dx_m, p.rho0_kg_m3, sc.c_s, ph.gamma, ph.gravity_m_s2, lo, hi)
+        init = geometry.fluid_blocks(sc.fluid, p.dx_m, p.rho0_kg_m3, sc.tait_b, ph.gamma, ph.gravity_m_s2, lo, hi)
         moved, largest = geometry.clear_wall_layer(init["x"], init["y"], self.walls_global, sc.walls.segments,
                                                    sc.walls.start_gap_over_r0 * sc.r0, sc.r0)
         self.moved_from_walls = (int(d.sum([moved])[0]), d.max(largest))

@@ -144,7 +144,7 @@ def measure_still_water(sim, sc):
     n = f.n_owned
     x, y, rho = f.x[:n], f.y[:n], f.rho[:n]
     rho0, gamma = sc.particles.rho0_kg_m3, sc.physics.gamma
-    p = rho0 * sc.c_s ** 2 / gamma * ((rho / rho0) ** gamma - 1)        # E3
+    p = sc.tait_b * ((rho / rho0) ** gamma - 1)        # E3
     dx = sc.particles.dx_m
     cols = np.floor(x / (2 * dx)).astype(int)
     eta = float(np.median([y[cols == c].max() for c in np.unique(cols)]) + dx / 2)
@@ -206,7 +206,7 @@ def measure_reach(sim, sc, spec):
     # steps from run.json (written by rank 0, which alone reports)
     steps = int(json.loads((folder / "run.json").read_text()).get("steps", 0)) if comm.rank == 0 else 0
     ph = sc.physics
-    n = len(fluid_blocks(sc.fluid, sc.particles.dx_m, sc.particles.rho0_kg_m3, sc.c_s, ph.gamma,
+    n = len(fluid_blocks(sc.fluid, sc.particles.dx_m, sc.particles.rho0_kg_m3, sc.tait_b, ph.gamma,
                          ph.gravity_m_s2)["x"])
     h_sim = float(cal.normal_depth(REACH_ROW["q_m2s"], res["manning_n"], 0.01))
     return dict(error=abs(h_sim / REACH_ROW["depth_m"] - 1), H_sim=h_sim, n_sim=res["manning_n"],
