@@ -5,6 +5,7 @@ leaves a valid checkpoint; a crash while writing one leaves the previous one
 usable; a finished run goes on from its end when end_s is raised; a restart
 from another scene is refused."""
 import json
+import random
 import shutil
 import signal
 import subprocess
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 
 from mpisph import checkpoint
-from conftest import PY, ROOT, cli, mpirun, record_margin
+from conftest import PY, ROOT, cli, mpiexec, mpirun, record_margin, script
 
 SCENE = ROOT / "tests" / "restart" / "channel_restart.toml"
 STOP = 300          # of 1082 steps
@@ -266,3 +267,48 @@ def test_a_key_newer_than_the_checkpoint_stands_for_its_default():
     d = tomllib.loads(SCENE.read_text())
     d["probes"] = [{"name": "p", "x_m": 1.0, "y_m": 0.2}]
     assert [k for k, *_ in checkpoint.incompatible(old, from_dict(d, SCENE))] == ["probes"]
+
+
+def test_sigkill_at_a_random_moment_loses_nothing(tmp_path):
+    """The short CI form of scripts/kill_trials.py (docs/testing.md has the
+    long one): a 2-rank job SIGKILLed (launcher and ranks) at a random moment
+    keeps readable profiles, every record up to its last checkpoint, and a
+    restart that completes with the uninterrupted run's records and last
+    snapshot (relative 1e-10).  The moment's seed is in the failure message."""
+    kt = script("kill_trials")
+    seed = time.time_ns() % 100_000
+    scene = kt.write_scene(tmp_path, 0.6)
+    wall = kt.run(2, scene, "--out", tmp_path / "through", "--force", "--checkpoint-steps", 100, timeout=240)
+    record_margin("mpiexec -n 2 mpisph run, uninterrupted", wall, 240)
+    through = kt.records(tmp_path / "through")
+    kill = random.Random(seed).uniform(0.2, 0.9) * wall
+    r = kt.trial(2, scene, tmp_path / "killed", kill, tmp_path / "through", through)
+    assert not r["problems"], f"seed {seed}: {r}"
+
+
+def test_sigint_to_mpiexec_stops_every_rank_with_a_checkpoint(tmp_path):
+    """Ctrl-C at the launcher: mpiexec passes SIGINT to the ranks, which stop at
+    the same step, write a valid checkpoint and exit; the job exits non-zero
+    and says how to go on."""
+    scene = tmp_path / "long.toml"
+    scene.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 60.0"))
+    out = tmp_path / "run"
+    e = dict(__import__("os").environ, NUMBA_NUM_THREADS="1", UCX_TLS="tcp,sm,self", HYDRA_LAUNCHER="fork")
+    p = subprocess.Popen([mpiexec(), "-n", "2", PY, "-m", "mpi4py", "-m", "mpisph", "run", scene, "--out", out],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=e)
+    t0 = time.time()
+    while not (out / "profiles.h5").exists() and time.time() - t0 < 90:
+        time.sleep(0.2)
+    record_margin("mpiexec -n 2 mpisph run, until its first profile record", time.time() - t0, 90)
+    time.sleep(2.0)
+    p.send_signal(signal.SIGINT)
+    t1 = time.time()
+    stdout, stderr = p.communicate(timeout=120)
+    record_margin("mpiexec -n 2 mpisph run, from SIGINT to its exit", time.time() - t1, 120)
+    assert p.returncode != 0, stdout + stderr
+    assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
+    ck = checkpoint.latest(out)
+    assert ck is not None and checkpoint.valid(ck)
+    meta, _, data = checkpoint.read(ck)
+    assert meta["ranks"] == 2 and 0 < meta["t"] < 60 and len(data["id"]) == len(np.unique(data["id"]))
+    assert f"--restart {out}" in stdout
