@@ -130,6 +130,24 @@ def plot(rows, png):
     fig.savefig(png, dpi=120)
 
 
+def relation(rows):
+    """The design relation n_in = r n_target (calibration.MANNING_IN_OVER_N)
+    scored on the Manning channels, as used and fitted leave-one-out: each
+    channel's r_i = n_in_i / n_channel_i is the ratio that would have put it
+    on its target (n_channel taken proportional to n_in); leaving channel i
+    out, r is the mean of the others' r_j, and channel i's error is
+    n_channel_i r / n_in_i - 1.  Returns (as used, leave-one-out) lists of
+    relative errors, or None with fewer than three channels."""
+    sel = [r for r in rows if r["model"] == "manning"]
+    if len(sel) < 3:
+        return None
+    used = [r["n_channel"] / r["n_target"] - 1 for r in sel]
+    ratio = [r["coefficient"] / r["n_channel"] for r in sel]
+    loo = [sel[i]["n_channel"] * np.mean(ratio[:i] + ratio[i + 1:]) / sel[i]["coefficient"] - 1
+           for i in range(len(sel))]
+    return used, loo
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", help="RUN:N_TARGET[:N_REACH]")
@@ -151,6 +169,16 @@ def main(argv=None):
               f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "
               f"{r['depth_target_m']:.4g} ({100 * (r['depth_channel_m'] / r['depth_target_m'] - 1):+.2f} %), "
               f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %")
+    rel = relation(rows)
+    if rel:
+        for name, err in zip(("as used (n_in = n_target)", "fitted leave-one-out (n_in = r n_target)"), rel):
+            e = 100 * np.abs(err)
+            print(f"Manning channels, {name}: median |n error| {np.median(e):.2f} %, worst {e.max():.2f} %")
+        gap = [100 * abs(r["n_channel"] / r["n_reach"] - 1) for r in rows
+               if r["model"] == "manning" and np.isfinite(r["n_reach"])]
+        if gap:
+            print(f"Manning channels against their reaches: median |n gap| {np.median(gap):.2f} %, "
+                  f"worst {max(gap):.2f} %")
     if a.csv:
         write_csv(rows, a.csv)
     if a.png:

@@ -7,6 +7,7 @@ import pytest
 
 from mpisph import calibration as cal
 from mpisph.channel import SUB_REACH_M, normal_depth_profile, reach_n, uniform_reach
+from conftest import script
 
 G = 9.81
 S0 = 0.01
@@ -103,3 +104,17 @@ def test_layer_profile_and_row_speeds_of_a_reach(tmp_path):
     bad = cli(["design", "--discharge", 1, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
                "--inflow-profile", tmp_path / "none", "--write-scene", tmp_path / "d.toml"])
     assert bad.returncode == 2 and "--inflow-profile" in bad.stderr and not (tmp_path / "d.toml").exists()
+
+
+def test_design_relation_as_used_and_leave_one_out():
+    """scripts/channels.py's relation: a bias shared by every channel is the
+    error as used and vanishes leave-one-out; one channel off alone keeps its
+    error out of the fit (the mean of the others' ratios)."""
+    rel = script("channels").relation
+    rows = [dict(model="manning", coefficient=n, n_target=n, n_channel=1.02 * n) for n in (0.013, 0.02, 0.026)]
+    used, loo = rel(rows)
+    assert np.allclose(used, 0.02, rtol=1e-12) and np.allclose(loo, 0.0, atol=1e-12)
+    rows[0]["n_channel"] = 1.10 * 0.013
+    used, loo = rel(rows)
+    assert loo[0] == pytest.approx(1.10 / 1.02 - 1, rel=1e-12)
+    assert rel(rows[:2]) is None and rel([dict(r, model="paper") for r in rows]) is None
