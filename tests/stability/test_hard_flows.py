@@ -37,8 +37,11 @@ def test_supercritical_froude_5():
     it, so pressure noise and the Lennard-Jones row must stay small against
     a large kinetic energy.  Density bound: V^2 / c_s^2 = 0.7 %; we allow 3 %.
     The energy bound: KE never above 1.1 x (initial KE + gravity's work,
-    unwrapped across the period), and the flow stays supercritical (Fr > 4:
-    friction C_rough = 0.004 removes only a few per cent in 0.6 s)."""
+    unwrapped across the period), and the flow stays supercritical (Fr > 4).
+    The friction must show: the mean speed ends between 1 % and 15 % of V
+    below u0 + g_x t, the speed gravity alone gives (the Lennard-Jones walls
+    push along their normal only).  With friction off the loss is nil, so
+    the check fails (docs/testing.md, negative controls)."""
     t0 = time.perf_counter()
     H, dx = 0.3, 0.05
     V = 5 * math.sqrt(G * H)
@@ -52,8 +55,10 @@ def test_supercritical_froude_5():
     u_mean = float((f.mass[:n] * f.vx[:n]).sum() / f.mass[:n].sum())
     depth = float((f.mass[:n] / f.rho[:n]).sum()) / 2.0
     fr = u_mean / math.sqrt(G * depth)
-    print(f"Froude at the end {fr:.3f}")
-    assert 4.0 < fr < 5.5, fr
+    loss = (V + sc.physics.gravity_m_s2[0] * 0.6 - u_mean) / V
+    print(f"Froude at the end {fr:.3f}, friction's loss {100 * loss:.2f} % of V")
+    assert fr > 4.0, fr
+    assert 0.01 < loss < 0.15, loss
 
 
 def test_very_shallow_four_particles_deep():
