@@ -59,6 +59,20 @@ def test_momentum_budget_is_exact(reach):
         assert abs(budget) < 1e-9 * mass * g_x * dt, (r["t"], budget)
 
 
+def test_friction_impulse_is_e17_of_the_sampled_flow(reach):
+    """The budget above holds whatever E17's coefficient is, since the
+    friction impulse is the code's own tally.  This check is independent of
+    it: E17 recomputed from each sampled state with METHOD.md's formula
+    (tests/mpi/uniform_reach.py, e17_force_x), averaged over the samples,
+    must equal the tally's mean impulse rate over the run within 3 %.  A
+    friction kernel off by 15 % (or doubled) behind the code's back fails."""
+    _, data, window = reach
+    a, b = window[0], window[-1]
+    tallied = (b["I_fric"] - a["I_fric"]) / (b["t"] - a["t"])
+    sampled = np.mean([r["F_e17"] for r in window])
+    assert tallied < 0 and abs(sampled / tallied - 1) < 0.03, (sampled, tallied)
+
+
 def test_reach_reaches_steady_uniform_flow(reach):
     """The issue's steady state: the linear trend of the mean velocity over
     the window (times the window's length) is under 1 % of its mean, and the

@@ -6,7 +6,8 @@
 Row 0 is the starting state (t = 0, or the checkpoint's time); each later row,
 every ``--every`` simulated seconds, holds the time, the mean velocity V, the
 streamwise momentum P, the mean depth H (volume / length) and the friction
-and wall impulses since t = 0, all summed over the ranks
+and wall impulses since t = 0, and E17's force recomputed from the
+particles (not from the friction effect's tally), all summed over the ranks
 (tests/test_uniform_flow.py).  ``--restart`` continues from a checkpoint of
 the same scene (one that differs in anything but the end time, output and
 checkpoint settings is refused); ``--save-checkpoint`` writes one at the end.
@@ -19,6 +20,8 @@ The spun-up state the CI test starts from (tests/data/README.md) is made by
 import argparse
 import json
 import os
+
+import numpy as np
 
 from decomposition.comm import SlabDecomposition, abort_on_error, world
 from mpisph import checkpoint
@@ -38,6 +41,21 @@ def start(args, sc, comm):
     return sim
 
 
+def e17_force_x(sc, f, walls, length):
+    """E17 summed over this rank's fluid, recomputed here from the particles'
+    state and METHOD.md's formula, not read from the friction effect: each
+    fluid particle with a wall particle within r0 (periodic in x) gets
+    m a = -m (C_rough / r0) |v| v, once (walls.friction_count "particle").
+    Streamwise force per metre of channel (N/m)."""
+    n, r0 = f.n_owned, sc.r0
+    near = np.flatnonzero(f.y[:n] < walls.y.max() + r0)
+    ddx = f.x[near, None] - walls.x[None, :]
+    ddx -= length * np.round(ddx / length)
+    touching = near[(ddx ** 2 + (f.y[near, None] - walls.y[None, :]) ** 2 < r0 * r0).any(axis=1)]
+    vx, vy = f.vx[touching], f.vy[touching]
+    return float(-(f.mass[touching] * sc.walls.c_rough / r0 * np.hypot(vx, vy) * vx).sum())
+
+
 def main(args):
     sc = load(args.scene)
     if args.end is not None:
@@ -50,10 +68,11 @@ def main(args):
     def row():
         n = f.n_owned
         m = f.mass[:n]
-        mass, p, vol = d.sum([m.sum(), (m * f.vx[:n]).sum(), (m / f.rho[:n]).sum()])
+        e17 = e17_force_x(sc, f, sim.walls_global, length)
+        mass, p, vol, e17 = d.sum([m.sum(), (m * f.vx[:n]).sum(), (m / f.rho[:n]).sum(), e17])
         c = sim.counters()
         return mass, dict(t=sim.stepper.t, V=p / mass, P=p, H=vol / length, I_fric=c["friction_impulse_x_N_s_m"],
-                          I_wall=c["wall_impulse_x_N_s_m"], n_fric=c["friction_particles"])
+                          I_wall=c["wall_impulse_x_N_s_m"], n_fric=c["friction_particles"], F_e17=e17)
 
     mass, first = row()
     rows, t = [first], sim.stepper.t
