@@ -121,6 +121,15 @@ class ForceTally:
         self.stage.append((fx, fy))
         self.last = (fx, fy)
 
+    def summed(self, decomp, prefix, touching):
+        """The force of the last stage (N/m) and the impulse since the start
+        (N s/m), with ``touching`` (this rank's particles it acted on), summed
+        over the ranks (collective), as counters named after ``prefix``."""
+        s = decomp.sum([self.last[0], self.last[1], self.impulse[0], self.impulse[1], touching])
+        return {f"{prefix}_force_x_N_m": float(s[0]), f"{prefix}_force_y_N_m": float(s[1]),
+                f"{prefix}_impulse_x_N_s_m": float(s[2]), f"{prefix}_impulse_y_N_s_m": float(s[3]),
+                f"{prefix}_particles": int(s[4])}
+
     def close_step(self, dt):
         if len(self.stage) == len(RK3_WEIGHTS):
             for w, (fx, fy) in zip(RK3_WEIGHTS, self.stage):

@@ -48,13 +48,7 @@ class Friction(Effect):
         """Friction force of the last stage and impulse since the start, summed
         over the ranks (collective).  Per metre of bed and averaged over time,
         the streamwise impulse rate is the friction part of tau_b in E7."""
-        t = self.tally
-        if self.decomp is None:
-            return {}
-        s = self.decomp.sum([t.last[0], t.last[1], t.impulse[0], t.impulse[1], self.touching])
-        return {"friction_force_x_N_m": float(s[0]), "friction_force_y_N_m": float(s[1]),
-                "friction_impulse_x_N_s_m": float(s[2]), "friction_impulse_y_N_s_m": float(s[3]),
-                "friction_particles": int(s[4])}
+        return {} if self.decomp is None else self.tally.summed(self.decomp, "friction", self.touching)
 
     @property
     def impulse(self):
