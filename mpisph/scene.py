@@ -26,6 +26,37 @@ class SceneError(Exception):
         super().__init__(f"{where}: {message}")
 
 
+H_OVER_DX_RANGE = (0.8, 2.5)
+
+
+def bounded(default, lo=None, hi=None, *, open_lo=False, open_hi=False, note=""):
+    """A key whose value must lie in [lo, hi] (None: unbounded on that side;
+    open_lo / open_hi exclude the end), checked by validate's one loop
+    (check_bounds); ``note`` is added to the message."""
+    return field(default=default, metadata={"bounds": (lo, hi, open_lo, open_hi, note)})
+
+
+def check_bounds(obj, path, section):
+    """Refuse the first key of the dataclass ``obj`` (the TOML [section])
+    outside its declared bounds; NaN is outside every bound."""
+    for f in dataclasses.fields(obj):
+        if "bounds" not in f.metadata:
+            continue
+        lo, hi, open_lo, open_hi, note = f.metadata["bounds"]
+        v = getattr(obj, f.name)
+        ok_lo = lo is None or (v > lo if open_lo else v >= lo)
+        ok_hi = hi is None or (v < hi if open_hi else v <= hi)
+        if ok_lo and ok_hi:
+            continue
+        if hi is None:
+            rule = f"must be {'>' if open_lo else '>='} {lo:g}"
+        elif lo is None:
+            rule = f"must be {'<' if open_hi else '<='} {hi:g}"
+        else:
+            rule = f"must lie in {'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
+        raise SceneError(path, f"{section}.{f.name}", f"{rule}{note} (got {v})")
+
+
 @dataclass
 class Domain:
     x_min_m: float = 0.0            # upstream end of the computational box
@@ -37,52 +68,52 @@ class Domain:
 
 @dataclass
 class Particles:
-    dx_m: float = 0.1               # fluid particle spacing
-    h_over_dx: float = 1.2          # smoothing length h / dx (the paper does not state it)
+    dx_m: float = bounded(0.1, 0, open_lo=True)  # fluid particle spacing
+    h_over_dx: float = bounded(1.2, *H_OVER_DX_RANGE)  # smoothing length h / dx (the paper does not state it)
     kernel: str = "gaussian"        # "gaussian" (truncated at 3h, the paper's) or "wendland_c2"
-    rho0_kg_m3: float = 1000.0      # reference density of E3
+    rho0_kg_m3: float = bounded(1000.0, 0, open_lo=True)  # reference density of E3
 
 
 @dataclass
 class Physics:
     gravity_m_s2: list = field(default_factory=lambda: [0.0, -9.81])  # gravity vector (x along the channel, y up)
-    alpha: float = 0.01             # E4 artificial viscosity alpha (paper: 0.01)
-    beta: float = 0.0               # E4 artificial viscosity beta (paper: 0)
-    gamma: float = 7.0              # E3 Tait exponent
-    max_speed_m_s: float = 1.0      # largest flow speed expected; sets c_s
-    sound_speed_factor: float = 10.0  # c_s = factor * max_speed_m_s (>= 10 keeps |drho/rho| < 1 %)
-    damping_time_s: float = 1.0     # initial_damping: relaxation lasts from t = 0 to this time
-    damping_tau_s: float = 0.05     # initial_damping: time scale tau of a = -(1 - t/t_d) v / tau
+    alpha: float = bounded(0.01, 0)  # E4 artificial viscosity alpha (paper: 0.01)
+    beta: float = bounded(0.0, 0)  # E4 artificial viscosity beta (paper: 0)
+    gamma: float = bounded(7.0, 1)  # E3 Tait exponent
+    max_speed_m_s: float = bounded(1.0, 0, open_lo=True)  # largest flow speed expected; sets c_s
+    sound_speed_factor: float = bounded(10.0, 1, note=", 10 or more recommended")  # c_s = factor * max_speed_m_s (>= 10 keeps |drho/rho| < 1 %)
+    damping_time_s: float = bounded(1.0, 0, open_lo=True)  # initial_damping: relaxation lasts from t = 0 to this time
+    damping_tau_s: float = bounded(0.05, 0, open_lo=True)  # initial_damping: time scale tau of a = -(1 - t/t_d) v / tau
 
 
 @dataclass
 class Walls:
     dxc_m: float = 0.04             # wall particle spacing (paper: 0.04 m for dx = 0.1 m)
-    r0_over_dx: float = 1.0         # E6 range r0 / dx (paper: r0 = dx)
-    d0_m2_s2: float = 10.0          # E6 strength d0, of the order of g H (paper: 10)
+    r0_over_dx: float = bounded(1.0, 0, open_lo=True)  # E6 range r0 / dx (paper: r0 = dx)
+    d0_m2_s2: float = bounded(10.0, 0, open_lo=True)  # E6 strength d0, of the order of g H (paper: 10)
     p1: float = 4.0                 # E6 repulsive exponent
     p2: float = 2.0                 # E6 attractive exponent
-    r_floor_over_r0: float = 0.02   # E6 evaluated at max(r, r_floor): finite force as r -> 0
-    start_gap_over_r0: float = 0.9  # fluid particles that start closer than this * r0 to a wall particle are moved out to it (0: off)
+    r_floor_over_r0: float = bounded(0.02, 0, 1, open_lo=True, open_hi=True)  # E6 evaluated at max(r, r_floor): finite force as r -> 0
+    start_gap_over_r0: float = bounded(0.9, 0, 1, note=", 0 meaning off")  # fluid particles that start closer than this * r0 to a wall particle are moved out to it (0: off)
     segments: list = field(default_factory=list)  # [[x0, y0, x1, y1], ...]; fluid lies on the left going from 0 to 1
-    c_rough: float = 0.0            # friction: E17 roughness coefficient C_rough (dimensionless)
+    c_rough: float = bounded(0.0, 0)  # friction: E17 roughness coefficient C_rough (dimensionless)
     friction_count: str = "particle"  # friction: E17 once per fluid particle near a wall ("particle") or once per wall particle within r0 ("pair")
-    manning_n: float = 0.0          # manning_friction: the bed's Manning n (s m^-1/3): tau_b = rho g n^2 |U| U / H^(1/3)
+    manning_n: float = bounded(0.0, 0)  # manning_friction: the bed's Manning n (s m^-1/3): tau_b = rho g n^2 |U| U / H^(1/3)
 
 
 @dataclass
 class Inflow:
-    discharge_m2s: float = 1.0      # inflow: unit discharge q (m^2/s per metre of width)
-    depth_m: float = 0.5            # inflow: depth of the injected layers (rounded to whole dx)
+    discharge_m2s: float = bounded(1.0, 0, open_lo=True)  # inflow: unit discharge q (m^2/s per metre of width)
+    depth_m: float = bounded(0.5, 0, open_lo=True)  # inflow: depth of the injected layers (rounded to whole dx)
     x_m: float = 0.0                # inflow: x of the inlet (new layers start here)
     bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
-    controlled_zone_dx: float = 10.0  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
+    controlled_zone_dx: float = bounded(10.0, 0)  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
     row_speeds_m_s: list = field(default_factory=list)  # inflow: a velocity profile, one speed per row from the bed up, scaled to carry the discharge ([]: uniform)
 
 
 @dataclass
 class Profiles:
-    interval_s: float = 0.0         # simulated time between profile records (0: no profiles.h5)
+    interval_s: float = bounded(0.0, 0)  # simulated time between profile records (0: no profiles.h5)
     dx_m: float = 0.5               # station spacing along the axis
     x_start_m: float = 0.0          # first station's upstream edge
     x_end_m: float = 1.0            # last station's downstream edge
@@ -92,15 +123,15 @@ class Profiles:
 
 @dataclass
 class DensityFilterParams:
-    k_std: float = 2.0              # density_filter: reset densities outside cell mean +- k_std * std
-    period_steps: int = 20          # density_filter: run every this many steps
+    k_std: float = bounded(2.0, 0, open_lo=True)  # density_filter: reset densities outside cell mean +- k_std * std
+    period_steps: int = bounded(20, 1)  # density_filter: run every this many steps
 
 
 @dataclass
 class HydrostaticReinitParams:
-    period_steps: int = 200         # hydrostatic_reinit: run every this many steps
-    gap_over_dx: float = 2.0        # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
-    level_weight: float = 0.1       # hydrostatic_reinit: eta = top + dx/2 + delta, delta averaged with this weight per reset (0: literal, drifts)
+    period_steps: int = bounded(200, 1)  # hydrostatic_reinit: run every this many steps
+    gap_over_dx: float = bounded(2.0, 0, open_lo=True)  # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
+    level_weight: float = bounded(0.1, 0, 1, note=", 0 meaning the literal surface")  # hydrostatic_reinit: eta = top + dx/2 + delta, delta averaged with this weight per reset (0: literal, drifts)
 
 
 @dataclass
@@ -137,11 +168,11 @@ class Gauge:
 
 @dataclass
 class Time:
-    end_s: float = 1.0              # simulated end time
-    cfl: float = 0.2                # Courant coefficient: dt <= cfl h / (c_s + |v|max)
-    force_coef: float = 0.25        # force condition: dt <= force_coef sqrt(h / |a|max)
-    viscous_coef: float = 0.4       # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
-    dt_max_s: float = 1.0e-2        # upper bound on dt
+    end_s: float = bounded(1.0, 0, open_lo=True)  # simulated end time
+    cfl: float = bounded(0.2, 0, 1, open_lo=True)  # Courant coefficient: dt <= cfl h / (c_s + |v|max)
+    force_coef: float = bounded(0.25, 0, 1, open_lo=True)  # force condition: dt <= force_coef sqrt(h / |a|max)
+    viscous_coef: float = bounded(0.4, 0, 1, open_lo=True)  # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
+    dt_max_s: float = bounded(1.0e-2, 0, open_lo=True)  # upper bound on dt
     dt_min_s: float = 1.0e-7        # floor: a scene whose dt would be smaller is refused, a run whose dt falls below it stops
 
 
@@ -149,22 +180,22 @@ class Time:
 class Output:
     folder: str = "runs/out"        # run folder (relative to the working directory); --out overrides
     snapshot_interval_s: float = 0.1  # simulated time between particle snapshots (<= 0: only first and last)
-    progress_interval_s: float = 10.0  # wall-clock seconds between progress lines on rank 0
+    progress_interval_s: float = bounded(10.0, 0, open_lo=True)  # wall-clock seconds between progress lines on rank 0
     fields: list = field(default_factory=lambda: ["x", "y", "vx", "vy", "rho", "p", "id"])  # snapshot fields
 
 
 @dataclass
 class Checkpoint:
-    interval_s: float = 0.0         # simulated seconds between checkpoints (0: none by simulated time)
-    wall_interval_s: float = 3600.0  # wall-clock seconds between checkpoints (0: none by wall time)
-    keep: int = 2                   # checkpoints kept in the run folder (the newest ones)
+    interval_s: float = bounded(0.0, 0, note=", 0 meaning never")  # simulated seconds between checkpoints (0: none by simulated time)
+    wall_interval_s: float = bounded(3600.0, 0, note=", 0 meaning never")  # wall-clock seconds between checkpoints (0: none by wall time)
+    keep: int = bounded(2, 1)  # checkpoints kept in the run folder (the newest ones)
 
 
 @dataclass
 class Guard:
-    every_steps: int = 10           # blow-up guard: check particles every this many steps (0: only dt's check)
-    density_tolerance: float = 0.2  # blow-up guard: stop when |rho / rho0 - 1| exceeds this
-    wall_tolerance_dx: float = 0.5  # blow-up guard: stop when a particle is this many dx beyond a wall
+    every_steps: int = bounded(10, 0)  # blow-up guard: check particles every this many steps (0: only dt's check)
+    density_tolerance: float = bounded(0.2, 0, 1, open_lo=True, open_hi=True)  # blow-up guard: stop when |rho / rho0 - 1| exceeds this
+    wall_tolerance_dx: float = bounded(0.5, 0)  # blow-up guard: stop when a particle is this many dx beyond a wall
 
 
 @dataclass
@@ -239,7 +270,6 @@ TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "pr
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
 FRICTION_COUNTS = ("particle", "pair")
-H_OVER_DX_RANGE = (0.8, 2.5)
 
 
 def _typed(path, key, value, default):
@@ -345,9 +375,29 @@ def from_dict(data, path="<scene>") -> Scene:
     return scene
 
 
+BOUNDED_SECTIONS = ("particles", "physics", "walls", "inflow", "profiles", "density_filter", "hydrostatic_reinit",
+                    "time", "output", "checkpoint", "guard")
+
+
 def validate(scene: Scene, path):
-    """Physical and logical checks that the types alone do not catch."""
+    """Physical and logical checks that the types alone do not catch: the
+    effects, every key's declared bounds, then the checks across keys."""
     effects = scene.effects
+    _validate_effects(effects, path)
+    # every key's declared bounds (bounded); [inflow] only where the scene feeds one
+    for section in BOUNDED_SECTIONS:
+        if section != "inflow" or "inflow" in effects:
+            check_bounds(getattr(scene, section), path, section)
+    _validate_walls(scene, path)
+    _validate_domain(scene, path)
+    _validate_bed(scene, path)
+    if "inflow" in effects:
+        _validate_inflow(scene, path)
+    _validate_time_and_output(scene, path)
+
+
+def _validate_effects(effects, path):
+    """Known effects, each once, each with the effects it requires."""
     from .effects import EFFECTS
     if not effects:
         raise SceneError(path, "effects", f"must list at least one effect; known: {', '.join(EFFECTS)}")
@@ -360,28 +410,18 @@ def validate(scene: Scene, path):
         for need, why in EFFECTS[e].requires.items():
             if need not in effects:
                 raise SceneError(path, "effects", f"{e!r} {why}: add {need!r}")
-    p, w, d, ph, t = scene.particles, scene.walls, scene.domain, scene.physics, scene.time
-    if not p.dx_m > 0:
-        raise SceneError(path, "particles.dx_m", f"must be > 0 (got {p.dx_m})")
-    lo, hi = H_OVER_DX_RANGE
-    if not lo <= p.h_over_dx <= hi:
-        raise SceneError(path, "particles.h_over_dx", f"must lie in [{lo}, {hi}] (got {p.h_over_dx})")
+
+
+def _validate_walls(scene, path):
+    """The kernel, the wall particles' spacing and E6's exponents, the segments, the friction count."""
+    p, w = scene.particles, scene.walls
     if p.kernel not in KERNEL_NAMES:
         raise SceneError(path, "particles.kernel", f"unknown kernel {p.kernel!r}; allowed: {', '.join(KERNEL_NAMES)}")
-    if not p.rho0_kg_m3 > 0:
-        raise SceneError(path, "particles.rho0_kg_m3", f"must be > 0 (got {p.rho0_kg_m3})")
     if not (w.dxc_m >= 0.05 * p.dx_m and w.dxc_m < p.dx_m):
         raise SceneError(path, "walls.dxc_m", f"must satisfy 0.05 dx <= dxc_m < dx with particles.dx_m = {p.dx_m} "
                                               f"(the paper's 0.04 m for 0.1 m; got {w.dxc_m})")
-    for key in ("r0_over_dx", "d0_m2_s2"):
-        if not getattr(w, key) > 0:
-            raise SceneError(path, f"walls.{key}", f"must be > 0 (got {getattr(w, key)})")
     if not w.p1 > w.p2 > 0:
         raise SceneError(path, "walls.p1", f"need p1 > p2 > 0 (got p1 = {w.p1}, p2 = {w.p2})")
-    if not 0 < w.r_floor_over_r0 < 1:
-        raise SceneError(path, "walls.r_floor_over_r0", f"must lie in (0, 1) (got {w.r_floor_over_r0})")
-    if not 0 <= w.start_gap_over_r0 <= 1:
-        raise SceneError(path, "walls.start_gap_over_r0", f"must lie in [0, 1], 0 meaning off (got {w.start_gap_over_r0})")
     for i, s in enumerate(w.segments):
         seg = _number_list(path, f"walls.segments[{i}]", s, 4)
         if seg[0] == seg[2] and seg[1] == seg[3]:
@@ -391,23 +431,19 @@ def validate(scene: Scene, path):
     if n_wall > 1e8:
         raise SceneError(path, "walls.segments", f"{n_wall:.3g} wall particles at dxc = {w.dxc_m} m (more than 1e8): "
                                                  f"the walls are too long for this dxc")
+    if w.friction_count not in FRICTION_COUNTS:
+        raise SceneError(path, "walls.friction_count",
+                         f"unknown {w.friction_count!r}; allowed: {', '.join(FRICTION_COUNTS)}")
+
+
+def _validate_domain(scene, path):
+    """The box, gravity, and the fluid blocks inside it."""
+    p, d, ph = scene.particles, scene.domain, scene.physics
     if not d.x_max_m > d.x_min_m:
         raise SceneError(path, "domain.x_max_m", f"must be > domain.x_min_m (got {d.x_max_m} <= {d.x_min_m})")
     if not d.y_max_m > d.y_min_m:
         raise SceneError(path, "domain.y_max_m", f"must be > domain.y_min_m (got {d.y_max_m} <= {d.y_min_m})")
     ph.gravity_m_s2 = _number_list(path, "physics.gravity_m_s2", ph.gravity_m_s2, 2)
-    for key in ("alpha", "beta"):
-        if getattr(ph, key) < 0:
-            raise SceneError(path, f"physics.{key}", f"must be >= 0 (got {getattr(ph, key)})")
-    for key in ("damping_time_s", "damping_tau_s"):
-        if not getattr(ph, key) > 0:
-            raise SceneError(path, f"physics.{key}", f"must be > 0 (got {getattr(ph, key)})")
-    if not ph.gamma >= 1:
-        raise SceneError(path, "physics.gamma", f"must be >= 1 (got {ph.gamma})")
-    if not ph.max_speed_m_s > 0:
-        raise SceneError(path, "physics.max_speed_m_s", f"must be > 0 (got {ph.max_speed_m_s})")
-    if not ph.sound_speed_factor >= 1:
-        raise SceneError(path, "physics.sound_speed_factor", f"must be >= 1 (10 or more recommended; got {ph.sound_speed_factor})")
     n_est = sum(max(0.0, b.x_max_m - b.x_min_m) * max(0.0, b.y_max_m - b.y_min_m) for b in scene.fluid) / p.dx_m ** 2
     if n_est > 1e9:
         raise SceneError(path, "particles.dx_m", f"dx = {p.dx_m} m gives about {n_est:.3g} fluid particles "
@@ -419,70 +455,42 @@ def validate(scene: Scene, path):
             raise SceneError(path, f"fluid[{i}]", "needs x_max_m > x_min_m and y_max_m > y_min_m")
         if not (d.x_min_m <= b.x_min_m and b.x_max_m <= d.x_max_m and d.y_min_m <= b.y_min_m and b.y_max_m <= d.y_max_m):
             raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
-    if w.c_rough < 0:
-        raise SceneError(path, "walls.c_rough", f"must be >= 0 (got {w.c_rough})")
-    if w.friction_count not in FRICTION_COUNTS:
-        raise SceneError(path, "walls.friction_count",
-                         f"unknown {w.friction_count!r}; allowed: {', '.join(FRICTION_COUNTS)}")
-    _validate_bed(scene, path)
-    if "inflow" in effects:
-        c = scene.inflow
-        for key in ("discharge_m2s", "depth_m"):
-            if not getattr(c, key) > 0:
-                raise SceneError(path, f"inflow.{key}", f"must be > 0 (got {getattr(c, key)})")
-        if c.depth_m < 0.5 * p.dx_m:
-            raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
-        if c.controlled_zone_dx < 0:
-            raise SceneError(path, "inflow.controlled_zone_dx", f"must be >= 0 (got {c.controlled_zone_dx})")
-        rows = max(1, int(round(c.depth_m / p.dx_m)))
-        if c.row_speeds_m_s:
-            speeds = _number_list(path, "inflow.row_speeds_m_s", c.row_speeds_m_s, rows)
-            if not all(v > 0 for v in speeds):
-                raise SceneError(path, "inflow.row_speeds_m_s", f"every speed must be > 0 (got {c.row_speeds_m_s})")
-            c.row_speeds_m_s = speeds
-        if not d.x_min_m <= c.x_m < d.x_max_m:
-            raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
-        if d.periodic_x:
-            raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
-        # what the inlet can deliver: rows of round(depth/dx) particles carrying q
-        layers = rows
-        shape = c.row_speeds_m_s or [1.0]
-        u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
-        if u > scene.physics.max_speed_m_s:
-            raise SceneError(path, "inflow.discharge_m2s",
-                             f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
-                             f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
-                             f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
-                             f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
-                             f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
-        if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
-            raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
-    gd = scene.guard
-    if gd.every_steps < 0:
-        raise SceneError(path, "guard.every_steps", f"must be >= 0 (got {gd.every_steps})")
-    if not 0 < gd.density_tolerance < 1:
-        raise SceneError(path, "guard.density_tolerance", f"must be in (0, 1) (got {gd.density_tolerance})")
-    if gd.wall_tolerance_dx < 0:
-        raise SceneError(path, "guard.wall_tolerance_dx", f"must be >= 0 (got {gd.wall_tolerance_dx})")
-    ck = scene.checkpoint
-    if ck.keep < 1:
-        raise SceneError(path, "checkpoint.keep", f"must be >= 1 (got {ck.keep})")
-    for key in ("interval_s", "wall_interval_s"):
-        if getattr(ck, key) < 0:
-            raise SceneError(path, f"checkpoint.{key}", f"must be >= 0, 0 meaning never (got {getattr(ck, key)})")
-    for sec in ("density_filter", "hydrostatic_reinit"):
-        if getattr(scene, sec).period_steps < 1:
-            raise SceneError(path, f"{sec}.period_steps", f"must be >= 1 (got {getattr(scene, sec).period_steps})")
-    if not scene.density_filter.k_std > 0:
-        raise SceneError(path, "density_filter.k_std", f"must be > 0 (got {scene.density_filter.k_std})")
-    if not 0 <= scene.hydrostatic_reinit.level_weight <= 1:
-        raise SceneError(path, "hydrostatic_reinit.level_weight",
-                         f"must lie in [0, 1], 0 meaning the literal surface (got {scene.hydrostatic_reinit.level_weight})")
-    if not scene.hydrostatic_reinit.gap_over_dx > 0:
-        raise SceneError(path, "hydrostatic_reinit.gap_over_dx", f"must be > 0 (got {scene.hydrostatic_reinit.gap_over_dx})")
+
+
+def _validate_inflow(scene, path):
+    """The inlet's depth and profile, its place, and the speed it needs against physics.max_speed_m_s."""
+    p, d, c = scene.particles, scene.domain, scene.inflow
+    if c.depth_m < 0.5 * p.dx_m:
+        raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
+    rows = max(1, int(round(c.depth_m / p.dx_m)))
+    if c.row_speeds_m_s:
+        speeds = _number_list(path, "inflow.row_speeds_m_s", c.row_speeds_m_s, rows)
+        if not all(v > 0 for v in speeds):
+            raise SceneError(path, "inflow.row_speeds_m_s", f"every speed must be > 0 (got {c.row_speeds_m_s})")
+        c.row_speeds_m_s = speeds
+    if not d.x_min_m <= c.x_m < d.x_max_m:
+        raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
+    if d.periodic_x:
+        raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+    # what the inlet can deliver: rows of round(depth/dx) particles carrying q
+    layers = rows
+    shape = c.row_speeds_m_s or [1.0]
+    u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
+    if u > scene.physics.max_speed_m_s:
+        raise SceneError(path, "inflow.discharge_m2s",
+                         f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
+                         f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
+                         f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
+                         f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
+                         f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
+    if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
+        raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
+
+
+def _validate_time_and_output(scene, path):
+    """The profile stations, the time-step floor against the Courant step, the samplers and the output."""
+    t = scene.time
     pr = scene.profiles
-    if pr.interval_s < 0:
-        raise SceneError(path, "profiles.interval_s", f"must be >= 0 (got {pr.interval_s})")
     if pr.interval_s > 0:
         if not pr.dx_m > 0:
             raise SceneError(path, "profiles.dx_m", f"must be > 0 (got {pr.dx_m})")
@@ -490,14 +498,6 @@ def validate(scene: Scene, path):
             raise SceneError(path, "profiles.x_end_m", f"must be > profiles.x_start_m (got {pr.x_end_m})")
         pr.vertical_x_m = [float(v) for v in _number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
                                                           len(pr.vertical_x_m))]
-    if not t.end_s > 0:
-        raise SceneError(path, "time.end_s", f"must be > 0 (got {t.end_s})")
-    for key in ("cfl", "force_coef", "viscous_coef"):
-        v = getattr(t, key)
-        if not 0 < v <= 1:
-            raise SceneError(path, f"time.{key}", f"must lie in (0, 1] (got {v})")
-    if not t.dt_max_s > 0:
-        raise SceneError(path, "time.dt_max_s", f"must be > 0 (got {t.dt_max_s})")
     if not 0 < t.dt_min_s < t.dt_max_s:
         raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")
     # the Courant step at the scene's sound speed and expected speed
@@ -514,8 +514,6 @@ def validate(scene: Scene, path):
     for fname in o.fields:
         if fname not in allowed_fields:
             raise SceneError(path, "output.fields", f"unknown field {fname!r}; allowed: {', '.join(allowed_fields)}")
-    if not o.progress_interval_s > 0:
-        raise SceneError(path, "output.progress_interval_s", f"must be > 0 (got {o.progress_interval_s})")
     if not o.folder:
         raise SceneError(path, "output.folder", "must not be empty")
 
@@ -557,8 +555,6 @@ def _validate_bed(scene, path):
     if "friction" in effects and "manning_friction" in effects:
         raise SceneError(path, "effects", "names both 'friction' (the paper's E17, walls.c_rough) and "
                                           "'manning_friction' (walls.manning_n): choose one bed model")
-    if w.manning_n < 0:
-        raise SceneError(path, "walls.manning_n", f"must be >= 0 (got {w.manning_n})")
     if "manning_friction" not in effects:
         return
     from .effects.manning import UP_FACING, bed_segments

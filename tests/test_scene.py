@@ -108,3 +108,40 @@ def test_version_and_check():
     r = cli(["check", CASES / "dam_break.toml"])
     assert r.returncode == 0
     assert "fluid particles  1250" in r.stdout and "sound speed      44.3 m/s" in r.stdout
+
+
+def _bounded_keys():
+    import dataclasses
+    base = scn.load(CASES / "channel_small.toml")
+    for section in scn.BOUNDED_SECTIONS:
+        for f in dataclasses.fields(getattr(base, section)):
+            if "bounds" in f.metadata:
+                yield section, f.name, f.metadata["bounds"]
+
+
+@pytest.mark.parametrize("section,key,bounds", list(_bounded_keys()), ids=lambda v: v if isinstance(v, str) else "")
+def test_every_declared_bound_is_enforced(section, key, bounds):
+    """Each key declared with bounds (scene.bounded) is refused just outside
+    them and at NaN, with a message naming the key; at its bound it passes
+    (a closed end) or is refused (an open one)."""
+    lo, hi, open_lo, open_hi, _ = bounds
+    base = scn.load(CASES / "channel_small.toml")           # has [inflow], so every section is checked
+    scn.validate(base, "ok.toml")
+    for bad in [v for v in (lo - 1 if lo is not None else None, hi + 1 if hi is not None else None,
+                            float("nan")) if v is not None]:
+        sc = copy.deepcopy(base)
+        setattr(getattr(sc, section), key, bad)
+        with pytest.raises(scn.SceneError) as err:
+            scn.validate(sc, "bad.toml")
+        assert err.value.key == f"{section}.{key}", (bad, str(err.value))
+    for end, is_open in ((lo, open_lo), (hi, open_hi)):
+        if end is None:
+            continue
+        sc = copy.deepcopy(base)
+        setattr(getattr(sc, section), key, end)
+        if is_open:
+            with pytest.raises(scn.SceneError) as err:
+                scn.validate(sc, "edge.toml")
+            assert err.value.key == f"{section}.{key}"
+        else:
+            scn.validate(sc, "edge.toml")
