@@ -1,11 +1,12 @@
 """One row of the paper's Table 1 reproduced on 2 ranks by scripts/table1.py
 with the model parameters settled for all rows (h = 1.5 dx, d0 = 10, no
 filter; docs/table1.md).  The row C_rough = 0.006, q = 1 (paper H = 0.447 m,
-n = 0.0261) is the cheapest; with h = 1.2 dx the same reach gave n 16 % low
-and H 10.3 % shallow, so the test tells the two settings apart.  About a
-minute on 2 cores."""
+n = 0.0261) is the cheapest.  What it checks is n within 8 % of the
+paper's (H_sim is computed from n, so "H within 5 %" is the same check, at
+0.6 times the error).  The row is one of those h was settled on (a fit, not
+a validation: docs/table1.md); with h = 1.2 dx the same reach gave n 16 %
+low, so the test tells the two settings apart.  About a minute on 2 cores."""
 import csv
-import math
 
 import pytest
 
@@ -14,7 +15,7 @@ from mpisph import reference as ref
 from conftest import ROOT, mpirun, script
 
 
-def test_row_0006_q1_within_5_percent(tmp_path):
+def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
     assert design.H_OVER_DX == 1.5                     # the setting this row was settled with
     out = tmp_path / "t1"
     r = mpirun(2, [ROOT / "scripts" / "table1.py", "--rows", "0.006:1", "--length", "8", "--out", out,
@@ -28,10 +29,10 @@ def test_row_0006_q1_within_5_percent(tmp_path):
     # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
     assert abs(float(row["H_err"])) <= 0.05
     assert float(row["n_sim"]) == pytest.approx(paper["manning_n"], rel=0.08)
-    # scripts/band_split.py on the same reach: its parts add up to this n error,
-    # and the band holds the 1.67-1.79 rows of every Table 1 row (docs/table1.md)
+    # scripts/band_split.py on the same reach: the band holds the 1.67-1.79 rows
+    # of every Table 1 row (docs/table1.md, a regression figure; the split's three
+    # parts add up to the n error by construction, so their sum is not checked)
     s = script("band_split").reach(out / "row_0.006_1", last=3)
-    assert s["depth"] + s["band"] + s["above"] == pytest.approx(math.log(1 + float(row["n_err"])), rel=1e-9)
     assert 1.55 <= s["k_b"] <= 1.9
 
 

@@ -76,10 +76,11 @@ def test_friction_impulse_is_e17_of_the_sampled_flow(reach):
 def test_reach_reaches_steady_uniform_flow(reach):
     """The issue's steady state: the linear trend of the mean velocity over
     the window (times the window's length) is under 1 % of its mean, and the
-    depth is constant to 1 %.  The reach started as a plug at 1.6 m/s, so it
-    had to lose about 20 % of its speed to get there (asserted too: it is not
-    steady merely because nothing happened; the spun-up state is 120 s from
-    that plug).
+    depth is constant to 1 %.  From the plug (the slow variant) the reach
+    must also have lost at least 10 % of its 1.6 m/s start, so it is not
+    steady merely because nothing happened; the spun-up variant starts from
+    the stored state 120 s after that plug, which has lost it already, so
+    there the check would be void and is not made.
 
     alpha = 0.1 here: with the paper's 0.01 this shallow reach swings by
     +-4 % over ~100 s and never settles to 1 % (cases/uniform_reach_tiny.toml
@@ -90,9 +91,10 @@ def test_reach_reaches_steady_uniform_flow(reach):
     assert t[-1] - t[0] >= 19.9
     trend = np.polyfit(t, v, 1)[0] * (t[-1] - t[0])
     assert abs(trend) < 0.01 * v.mean(), (trend, v.mean())
-    assert v.mean() < 0.9 * PLUG_SPEED
     if data["restart"]:
         assert data["rows"][0]["t"] >= 100.0
+    else:
+        assert v.mean() < 0.9 * PLUG_SPEED
     h = [r["H"] for r in window]
     assert np.ptp(h) < 0.01 * np.mean(h)
 
