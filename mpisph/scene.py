@@ -285,7 +285,10 @@ def _typed(path, key, value, default):
     if isinstance(default, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(path, key, f"must be a number (got {value!r})")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            raise SceneError(path, key, f"must be finite (got an integer of {len(str(value))} digits)") from None
         if not math.isfinite(value):
             raise SceneError(path, key, f"must be finite (got {value!r})")
         return value
@@ -483,6 +486,10 @@ def _validate_inflow(scene, path):
                          f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
                          f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
                          f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
+    full = (min(scene.outflow.x_m, d.x_max_m) - c.x_m) * c.depth_m / p.dx_m ** 2
+    if not full <= 1e9:
+        raise SceneError(path, "inflow.depth_m", f"the channel full at the inflow depth holds {full:.3g} particles "
+                                                 f"(more than 1e9): shorten the channel or coarsen particles.dx_m")
     if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
         raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
 
@@ -502,6 +509,10 @@ def _validate_time_and_output(scene, path):
         raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")
     # the Courant step at the scene's sound speed and expected speed
     dt0 = t.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s)
+    dt = min(t.dt_max_s, dt0)
+    if not t.end_s / dt <= 1e15:
+        raise SceneError(path, "time.end_s", f"the run would take {t.end_s / dt:.3g} steps of {dt:.3g} s (more "
+                                             f"than 1e15): lower time.end_s")
     if dt0 < t.dt_min_s:
         raise SceneError(path, "time.dt_min_s",
                          f"the time step would be {dt0:.3g} s (cfl h / (c_s + max speed) with h = {scene.h:.3g} m, "

@@ -247,3 +247,19 @@ def test_diagnosis_reports_an_effect_it_could_not_evaluate():
     with pytest.raises(BlowUp) as exc:
         sim.guard.check(force=True)
     assert "broken_effect could not be evaluated for the diagnosis: ZeroDivisionError" in str(exc.value)
+
+
+@pytest.mark.parametrize("change,key", [
+    ({"particles": {"dx_m": 10 ** 400}}, "particles.dx_m"),          # an integer no float can hold
+    ({"time": {"end_s": 1e300}}, "time.end_s"),                      # more steps than any run
+    ({"time": {"dt_max_s": 1e-300, "dt_min_s": 1e-301}}, "time.end_s"),
+])
+def test_overflowing_values_are_bad_input(change, key):
+    """Values the random mutations found to overflow in mpisph check's cost
+    estimate (OverflowError) are refused at load with the key named."""
+    d = copy.deepcopy(SCENES[0])
+    for section, kv in change.items():
+        d.setdefault(section, {}).update(kv)
+    with pytest.raises(SceneError) as err:
+        from_dict(d, "big.toml")
+    assert err.value.key == key, str(err.value)
