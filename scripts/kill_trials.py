@@ -96,10 +96,16 @@ def same(a, b):
 def check_left(folder, through):
     """What the kill left: (problems, checkpoint time or None)."""
     problems = []
-    t, rec = records(folder)
+    ck = checkpoint.latest(folder)
+    try:
+        t, rec = records(folder)
+    except (OSError, KeyError):
+        # killed while the file was being made: a loss only if a checkpoint promised records
+        if ck is not None and checkpoint.valid(ck):
+            return [f"profiles.h5 unreadable beside the valid {ck.name}"], checkpoint.read(ck)[0]["t"]
+        return [], None
     if not np.all(np.isfinite(t)):
         problems.append("a counted profile record has a non-finite time")
-    ck = checkpoint.latest(folder)
     if ck is None:
         return problems, None
     if not checkpoint.valid(ck):
@@ -137,7 +143,10 @@ def trial(ranks, scene, folder, kill_after_s, through_folder, through):
                          start_new_session=True)
     time.sleep(kill_after_s)
     finished = p.poll() is not None
-    os.killpg(p.pid, signal.SIGKILL)
+    try:
+        os.killpg(p.pid, signal.SIGKILL)
+    except ProcessLookupError:        # the whole job had already ended
+        finished = True
     p.wait(timeout=60)
     out = dict(ranks=ranks, kill_s=kill_after_s, finished=finished)
     if not (folder / "profiles.h5").exists():
