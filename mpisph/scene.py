@@ -288,7 +288,7 @@ def _typed(path, key, value, default):
         try:
             value = float(value)
         except OverflowError:
-            raise SceneError(path, key, f"must be finite (got an integer of {len(str(value))} digits)") from None
+            raise SceneError(path, key, "must be finite (got an integer too large for a float)") from None
         if not math.isfinite(value):
             raise SceneError(path, key, f"must be finite (got {value!r})")
         return value
@@ -378,17 +378,13 @@ def from_dict(data, path="<scene>") -> Scene:
     return scene
 
 
-BOUNDED_SECTIONS = ("particles", "physics", "walls", "inflow", "profiles", "density_filter", "hydrostatic_reinit",
-                    "time", "output", "checkpoint", "guard")
-
-
 def validate(scene: Scene, path):
     """Physical and logical checks that the types alone do not catch: the
     effects, every key's declared bounds, then the checks across keys."""
     effects = scene.effects
     _validate_effects(effects, path)
     # every key's declared bounds (bounded); [inflow] only where the scene feeds one
-    for section in BOUNDED_SECTIONS:
+    for section in SECTIONS:
         if section != "inflow" or "inflow" in effects:
             check_bounds(getattr(scene, section), path, section)
     _validate_walls(scene, path)

@@ -153,6 +153,21 @@ def test_crash_during_a_checkpoint_write_leaves_the_previous_one(runs):
     assert_same_run(whole, folder)
 
 
+def signal_after_first_record(p, out, sig, what, limit):
+    """Send ``sig`` to the process ``p`` 2 s after its run folder ``out`` has
+    its first profile record (waiting at most ``limit`` s); its (stdout, stderr)."""
+    t0 = time.time()
+    while not (out / "profiles.h5").exists() and time.time() - t0 < limit:
+        time.sleep(0.2)
+    record_margin(f"{what}, until its first profile record", time.time() - t0, limit)
+    time.sleep(2.0)
+    p.send_signal(sig)
+    t1 = time.time()
+    stdout, stderr = p.communicate(timeout=120)
+    record_margin(f"{what}, from {sig.name} to its exit", time.time() - t1, 120)
+    return stdout, stderr
+
+
 def test_sigterm_leaves_a_valid_checkpoint(tmp_path):
     scene = tmp_path / "long.toml"
     scene.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 60.0"))
@@ -160,15 +175,7 @@ def test_sigterm_leaves_a_valid_checkpoint(tmp_path):
     p = subprocess.Popen([PY, "-m", "mpisph", "run", scene, "--out", out], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True, cwd=ROOT, env={**__import__("os").environ,
                                                                           "NUMBA_NUM_THREADS": "1"})
-    t0 = time.time()
-    while not (out / "profiles.h5").exists() and time.time() - t0 < 60:
-        time.sleep(0.2)
-    record_margin("mpisph run, until its first profile record", time.time() - t0, 60)
-    time.sleep(2.0)
-    p.send_signal(signal.SIGTERM)
-    t1 = time.time()
-    stdout, stderr = p.communicate(timeout=120)
-    record_margin("mpisph run, from SIGTERM to its exit", time.time() - t1, 120)
+    stdout, stderr = signal_after_first_record(p, out, signal.SIGTERM, "mpisph run", 60)
     assert p.returncode == 143, stderr
     marker = json.loads((out / "run.json").read_text())
     assert marker["status"] == "interrupted"
@@ -296,15 +303,7 @@ def test_sigint_to_mpiexec_stops_every_rank_with_a_checkpoint(tmp_path):
     e = dict(__import__("os").environ, NUMBA_NUM_THREADS="1", UCX_TLS="tcp,sm,self", HYDRA_LAUNCHER="fork")
     p = subprocess.Popen([mpiexec(), "-n", "2", PY, "-m", "mpi4py", "-m", "mpisph", "run", scene, "--out", out],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT, env=e)
-    t0 = time.time()
-    while not (out / "profiles.h5").exists() and time.time() - t0 < 90:
-        time.sleep(0.2)
-    record_margin("mpiexec -n 2 mpisph run, until its first profile record", time.time() - t0, 90)
-    time.sleep(2.0)
-    p.send_signal(signal.SIGINT)
-    t1 = time.time()
-    stdout, stderr = p.communicate(timeout=120)
-    record_margin("mpiexec -n 2 mpisph run, from SIGINT to its exit", time.time() - t1, 120)
+    stdout, stderr = signal_after_first_record(p, out, signal.SIGINT, "mpiexec -n 2 mpisph run", 90)
     assert p.returncode != 0, stdout + stderr
     assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
     ck = checkpoint.latest(out)

@@ -113,7 +113,7 @@ def test_version_and_check():
 def _bounded_keys():
     import dataclasses
     base = scn.load(CASES / "channel_small.toml")
-    for section in scn.BOUNDED_SECTIONS:
+    for section in scn.SECTIONS:
         for f in dataclasses.fields(getattr(base, section)):
             if "bounds" in f.metadata:
                 yield section, f.name, f.metadata["bounds"]
