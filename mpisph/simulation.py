@@ -193,42 +193,11 @@ class Simulation:
         sc, st, d = self.scene, self.stepper, self.decomp
         whole = t_end is None          # the CLI's call: the final state is always written
         t_end = sc.time.end_s if t_end is None else t_end
-        # the writers live across calls, so run(t1); run(t2) appends to one file
         if write and self.folder is not None and self._writer is None:
-            # a restart (self._resume from restore) appends to the run's files from the
-            # checkpoint's positions; a new run writes its first snapshot and record
-            r = self._resume
-            self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, self.walls_global,
-                                                 resume=r["snap_index"] if r else None)
-            if r is None:
-                self._writer.write(st.t, st.step_count, self._with_pressure())
-            interval = sc.output.snapshot_interval_s
-            self._next_snap = r["next_snap"] if r and r["next_snap"] is not None else (
-                st.t + interval if interval > 0 else math.inf)
-            if sc.profiles.interval_s > 0:
-                from .profiles import ProfileRecorder
-                self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None,
-                                             counters=self.counters())
-                if r is None:
-                    self._prof.record(st.t, self.fluid, self.counters())
-                self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
-                    st.t + sc.profiles.interval_s)
-            if sc.probes or sc.gauges:
-                from .probes import ProbeRecorder
-                self._probes = ProbeRecorder(self.folder, sc, d, st.t, resume=r.get("probes") if r else None)
-                self._probes.maybe_record(st.t, self.fluid)    # a restart: nothing is due at its checkpoint's t
-        writer = self._writer if write else None
-        prof = self._prof if write else None
-        probes = self._probes if write else None
-        interval, p_int = sc.output.snapshot_interval_s, sc.profiles.interval_s
-        wall0 = time.perf_counter()
-        last_print = wall0
-        steps0, psteps_local = st.step_count, 0.0
-        self._t_run0 = st.t            # this call's start: the ETA counts its own progress only (a restart)
-        self._builds_run0 = st.rebuilds
+            self._open_writers()
+        out = (self._writer, self._prof, self._probes) if write else (None, None, None)
         checkpoints = write and self.folder is not None
-        next_ck = (st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf
-        last_ck_wall = wall0
+        clock = self._start_clock(st)
         self.stopped = None
         self.diag_rows.append(self.diagnostics())
         self.guard.check(force=True)          # the starting state is the first good one
@@ -238,53 +207,107 @@ class Simulation:
                     and self.fluid.n_owned:
                 self.fluid.vx[0] = math.nan
             self.guard.check()
-            psteps_local += self.fluid.n_owned
-            if writer is not None and st.t >= self._next_snap * (1 - 1e-12):
-                writer.write(st.t, st.step_count, self._with_pressure())
-                self._next_snap += interval
-            if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
-                prof.record(st.t, self.fluid, self.counters())
-                self._next_prof += p_int
-            if probes is not None:
-                probes.maybe_record(st.t, self.fluid)
+            clock["psteps"] += self.fluid.n_owned
+            self._record_due(*out)
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together
             tick = st.step_count % 10 == 0
-            if tick and d.bcast(now - last_print >= sc.output.progress_interval_s):
+            if tick and d.bcast(now - clock["printed"] >= sc.output.progress_interval_s):
                 self.diag_rows.append(self.diagnostics())
-                self._progress(now - wall0, st.step_count - steps0, float(d.sum([psteps_local])[0]), t_end)
-                last_print = now
-            if checkpoints:
-                # a signal on any rank stops every rank at the same step
-                stop = d.max(1.0 if self.stop_requested else 0.0) > 0
-                by_steps = self.stop_after_steps is not None and st.step_count - steps0 >= self.stop_after_steps
-                due = (stop or by_steps or st.t >= next_ck * (1 - 1e-12)
-                       or (self.checkpoint_every_steps > 0 and st.step_count % self.checkpoint_every_steps == 0)
-                       or (tick and self.checkpoint_every_wall_s > 0
-                           and d.bcast(now - last_ck_wall >= self.checkpoint_every_wall_s)))
-                if due and st.t < sc.time.end_s * (1 - 1e-12):
-                    self._checkpoint()
-                    last_ck_wall = time.perf_counter()
-                    while next_ck <= st.t * (1 + 1e-12):
-                        next_ck += self.checkpoint_every_s
-                if stop or by_steps:
-                    self.stopped = "signal" if stop else "steps"
-                    break
+                self._progress(now - clock["wall0"], st.step_count - clock["steps0"],
+                               float(d.sum([clock["psteps"]])[0]), t_end)
+                clock["printed"] = now
+            if checkpoints and self._checkpoint_if_due(clock, tick, now):
+                break
+        self._finish(out[0], whole, checkpoints, clock, t_end)
+        return self.diag_rows[-1]
+
+    def _open_writers(self):
+        """The snapshot, profile and probe writers, which live across calls, so
+        that run(t1); run(t2) appends to one file.  A restart (self._resume,
+        from restore) appends to the run's files from the checkpoint's
+        positions; a new run writes its first snapshot and record."""
+        sc, st, d, r = self.scene, self.stepper, self.decomp, self._resume
+        self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, self.walls_global,
+                                             resume=r["snap_index"] if r else None)
+        if r is None:
+            self._writer.write(st.t, st.step_count, self._with_pressure())
+        interval = sc.output.snapshot_interval_s
+        self._next_snap = r["next_snap"] if r and r["next_snap"] is not None else (
+            st.t + interval if interval > 0 else math.inf)
+        if sc.profiles.interval_s > 0:
+            from .profiles import ProfileRecorder
+            self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None,
+                                         counters=self.counters())
+            if r is None:
+                self._prof.record(st.t, self.fluid, self.counters())
+            self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
+                st.t + sc.profiles.interval_s)
+        if sc.probes or sc.gauges:
+            from .probes import ProbeRecorder
+            self._probes = ProbeRecorder(self.folder, sc, d, st.t, resume=r.get("probes") if r else None)
+            self._probes.maybe_record(st.t, self.fluid)    # a restart: nothing is due at its checkpoint's t
+
+    def _start_clock(self, st):
+        """This call's counters: wall clock, steps and particle-steps done, the
+        last progress line and checkpoint, the next checkpoint by simulated time."""
+        wall0 = time.perf_counter()
+        self._t_run0 = st.t            # this call's start: the ETA counts its own progress only (a restart)
+        self._builds_run0 = st.rebuilds
+        return dict(wall0=wall0, printed=wall0, checkpointed=wall0, steps0=st.step_count, psteps=0.0,
+                    next_ck=(st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf)
+
+    def _record_due(self, writer, prof, probes):
+        """The snapshot, profile record and probe samples due after this step."""
+        st, sc = self.stepper, self.scene
+        if writer is not None and st.t >= self._next_snap * (1 - 1e-12):
+            writer.write(st.t, st.step_count, self._with_pressure())
+            self._next_snap += sc.output.snapshot_interval_s
+        if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
+            prof.record(st.t, self.fluid, self.counters())
+            self._next_prof += sc.profiles.interval_s
+        if probes is not None:
+            probes.maybe_record(st.t, self.fluid)
+
+    def _checkpoint_if_due(self, clock, tick, now):
+        """A checkpoint when one is due (simulated time, steps, wall clock, a
+        signal, stop_after_steps); True when the run is to stop here."""
+        st, d = self.stepper, self.decomp
+        # a signal on any rank stops every rank at the same step
+        stop = d.max(1.0 if self.stop_requested else 0.0) > 0
+        by_steps = self.stop_after_steps is not None and st.step_count - clock["steps0"] >= self.stop_after_steps
+        due = (stop or by_steps or st.t >= clock["next_ck"] * (1 - 1e-12)
+               or (self.checkpoint_every_steps > 0 and st.step_count % self.checkpoint_every_steps == 0)
+               or (tick and self.checkpoint_every_wall_s > 0
+                   and d.bcast(now - clock["checkpointed"] >= self.checkpoint_every_wall_s)))
+        if due and st.t < self.scene.time.end_s * (1 - 1e-12):
+            self._checkpoint()
+            clock["checkpointed"] = time.perf_counter()
+            while clock["next_ck"] <= st.t * (1 + 1e-12):
+                clock["next_ck"] += self.checkpoint_every_s
+        if stop or by_steps:
+            self.stopped = "signal" if stop else "steps"
+            return True
+        return False
+
+    def _finish(self, writer, whole, checkpoints, clock, t_end):
+        """After the loop: the last diagnostics, the final snapshot and
+        checkpoint of a whole run, and the run's totals."""
+        st, sc, d = self.stepper, self.scene, self.decomp
         self.diag_rows.append(self.diagnostics())
-        if (writer is not None and not self.stopped and writer.index[-1][1] < st.t
-                and (whole or st.t >= sc.time.end_s * (1 - 1e-12))):
+        at_end = st.t >= sc.time.end_s * (1 - 1e-12)
+        if writer is not None and not self.stopped and writer.index[-1][1] < st.t and (whole or at_end):
             writer.write(st.t, st.step_count, self._with_pressure())    # the final state
-        if (checkpoints and whole and not self.stopped and st.t >= sc.time.end_s * (1 - 1e-12)
-                and st.step_count != self._ck_step):
+        if checkpoints and whole and not self.stopped and at_end and st.step_count != self._ck_step:
             # the end state, so that a run with a larger time.end_s goes on from here (its last
             # step was cut to land on end_s, which a run straight to the larger end_s would not do)
             self._checkpoint()
-        self.wall_seconds = time.perf_counter() - wall0
-        self.particle_steps = float(d.sum([psteps_local])[0])
+        self.wall_seconds = time.perf_counter() - clock["wall0"]
+        self.particle_steps = float(d.sum([clock["psteps"]])[0])
         if d.rank == 0 and self.log:
-            self._progress(self.wall_seconds, st.step_count - steps0, self.particle_steps, t_end, final=True)
-        return self.diag_rows[-1]
+            self._progress(self.wall_seconds, st.step_count - clock["steps0"], self.particle_steps, t_end,
+                           final=True)
 
     def parts(self):
         """The named effects, fused ones as their parts (effects.fused)."""

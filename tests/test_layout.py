@@ -9,7 +9,7 @@ from conftest import ROOT
 
 LIMIT = 60
 # (file, function): still over LIMIT lines, to be cut (docs/architecture.md)
-STILL_LONG = {("mpisph/simulation.py", "run"), ("mpisph/cli.py", "run"), ("mpisph/analysis.py", "analyse"),
+STILL_LONG = {("mpisph/cli.py", "run"), ("mpisph/analysis.py", "analyse"),
               ("mpisph/design.py", "scene_body"), ("mpisph/kernels/walls.py", "wall_forces"),
               ("mpisph/cli.py", "_parser"), ("mpisph/profiles.py", "__init__")}
 SCRIPT_IMPORTS = {("accuracy_cost", "table1"), ("reach_from_run", "table1")}
@@ -27,6 +27,8 @@ def long_functions():
 def test_no_new_function_over_60_lines():
     new = long_functions() - STILL_LONG
     assert not new, f"over {LIMIT} lines: {sorted(new)} (cut them, docs/architecture.md)"
+    cut = STILL_LONG - long_functions()
+    assert not cut, f"no longer over {LIMIT} lines: {sorted(cut)} (take them off STILL_LONG)"
 
 
 def test_scripts_import_no_other_script_beyond_the_listed():
