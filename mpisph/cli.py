@@ -219,23 +219,35 @@ def calibrate(args):
 
 
 def run(scene, args):
-    import signal
-
-    from decomposition.comm import SlabDecomposition, abort_on_error, wait_setting, world
-    from decomposition.slabs import DecompositionError
-    from . import checkpoint, output
-    from .simulation import Simulation
+    from decomposition.comm import abort_on_error, world
 
     comm = world()
+    err = _run_options_error(args)
+    folder, ck_path = (None, None) if err else _run_folder(comm, scene, args)
+    if err or folder is None:
+        return (_fail(err) if err else 2) if comm.rank == 0 else 2
+    return abort_on_error(lambda: _run_in(comm, scene, args, folder, ck_path), comm=comm)
+
+
+def _run_options_error(args):
+    """The first bad setting of `mpisph run`'s own options, or None."""
+    from decomposition.comm import wait_setting
+    from decomposition.slabs import DecompositionError
     try:
         wait_setting()                 # the same environment on every rank, so the same verdict
     except DecompositionError as exc:
-        return _fail(str(exc)) if comm.rank == 0 else 2
+        return str(exc)
     for name in ("checkpoint_every", "checkpoint_wall", "checkpoint_steps", "stop_after_steps"):
         v = getattr(args, name)
         if v is not None and not v >= (1 if name in ("checkpoint_steps", "stop_after_steps") else 0):
-            return _fail(f"--{name.replace('_', '-')} must be >= {1 if 'steps' in name else 0} (got {v})") \
-                if comm.rank == 0 else 2
+            return f"--{name.replace('_', '-')} must be >= {1 if 'steps' in name else 0} (got {v})"
+    return None
+
+
+def _run_folder(comm, scene, args):
+    """(folder, checkpoint to restart from or None), decided on rank 0 and
+    broadcast; (None, None) on every rank after rank 0 printed why not."""
+    from . import checkpoint, output
     restart = args.restart
     folder = restart or args.out or scene.output.folder
     err, ck_path = None, None
@@ -251,68 +263,90 @@ def run(scene, args):
             err = str(exc)
     err, ck_path = comm.bcast((err, ck_path), root=0)
     if err:
-        return _fail(err) if comm.rank == 0 else 2
-
-    def go():
-        factory = SlabDecomposition.factory(comm)
-        try:
-            sim = Simulation(scene, factory, folder)
-        except DecompositionError as exc:       # the same verdict on every rank
-            return _fail(f"{scene.path}: domain {scene.domain.x_min_m} to {scene.domain.x_max_m} m: {exc}")
-        if args.checkpoint_every is not None:
-            sim.checkpoint_every_s = args.checkpoint_every
-        if args.checkpoint_wall is not None:
-            sim.checkpoint_every_wall_s = args.checkpoint_wall
-        if args.checkpoint_steps:
-            sim.checkpoint_every_steps = args.checkpoint_steps
-        sim.stop_after_steps = args.stop_after_steps
-
-        def on_signal(signum, frame):
-            sim.stop_requested = True        # checkpoint and stop at the end of this step
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            signal.signal(sig, on_signal)
-        if ck_path:
-            meta = sim.restore(ck_path)
         if comm.rank == 0:
-            info = dict(scene=scene.path, ranks=comm.size, numba_threads=_threads(), particles=sim.n_global)
-            if ck_path:
-                info.update(restarted_from=str(ck_path), restart_t=meta["t"], restart_step=meta["step"])
-            output.write_marker(folder, "running", **info)
-            how = f", restarted from {ck_path} (t = {meta['t']:.6g} s, step {meta['step']})" if ck_path else ""
-            print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
-                  f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
-                  flush=True)
-        warn_crowding(comm)
-        from .guard import BlowUp
-        try:
-            last = sim.run()
-        except BlowUp as exc:
-            # every rank is here (the guard's verdict is collective): no abort needed
-            if comm.rank == 0:
-                output.write_marker(folder, "failed", scene=scene.path, error=str(exc))
-                sys.stderr.write(f"mpisph: error: {exc}\n")
-                sys.stderr.flush()
-            return 1
-        except BaseException:
-            if comm.rank == 0:
-                output.write_marker(folder, "failed", scene=scene.path)
-            raise
-        if sim.stopped:
-            if comm.rank == 0:
-                output.write_marker(folder, "interrupted" if sim.stopped == "signal" else "stopped",
-                                    scene=scene.path, t=sim.stepper.t, step=sim.stepper.step_count,
-                                    checkpoint=str(sim.last_checkpoint))
-                print(f"[mpisph] stopped at t = {sim.stepper.t:.6g} s, step {sim.stepper.step_count}; "
-                      f"continue with: mpisph run {scene.path} --restart {folder}", flush=True)
-            return 143 if sim.stopped == "signal" else 0
-        if comm.rank == 0:
-            output.write_marker(folder, "complete", scene=scene.path, ranks=comm.size, numba_threads=_threads(),
-                                particles=sim.n_global, steps=sim.stepper.step_count, t_end=sim.stepper.t,
-                                wall_seconds=sim.wall_seconds, particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
-                                final=last, timers=sim.timers)
-        return 0
+            _fail(err)
+        return None, None
+    return folder, ck_path
 
-    return abort_on_error(go, comm=comm)
+
+def _run_in(comm, scene, args, folder, ck_path):
+    """Build the simulation (from ck_path if given), run it, write the marker."""
+    from decomposition.comm import SlabDecomposition
+    from decomposition.slabs import DecompositionError
+    from . import output
+    from .guard import BlowUp
+    from .simulation import Simulation
+    try:
+        sim = Simulation(scene, SlabDecomposition.factory(comm), folder)
+    except DecompositionError as exc:       # the same verdict on every rank
+        return _fail(f"{scene.path}: domain {scene.domain.x_min_m} to {scene.domain.x_max_m} m: {exc}")
+    _configure_run(sim, args)
+    meta = sim.restore(ck_path) if ck_path else None
+    if comm.rank == 0:
+        _announce_run(comm, scene, sim, folder, ck_path, meta)
+    warn_crowding(comm)
+    try:
+        last = sim.run()
+    except BlowUp as exc:
+        # every rank is here (the guard's verdict is collective): no abort needed
+        if comm.rank == 0:
+            output.write_marker(folder, "failed", scene=scene.path, error=str(exc))
+            sys.stderr.write(f"mpisph: error: {exc}\n")
+            sys.stderr.flush()
+        return 1
+    except BaseException:
+        if comm.rank == 0:
+            output.write_marker(folder, "failed", scene=scene.path)
+        raise
+    if comm.rank == 0:
+        _report_run_end(comm, scene, sim, folder, last)
+    return (143 if sim.stopped == "signal" else 0) if sim.stopped else 0
+
+
+def _configure_run(sim, args):
+    """The command line's checkpoint and stop settings, and the signal handlers."""
+    import signal
+    if args.checkpoint_every is not None:
+        sim.checkpoint_every_s = args.checkpoint_every
+    if args.checkpoint_wall is not None:
+        sim.checkpoint_every_wall_s = args.checkpoint_wall
+    if args.checkpoint_steps:
+        sim.checkpoint_every_steps = args.checkpoint_steps
+    sim.stop_after_steps = args.stop_after_steps
+
+    def on_signal(signum, frame):
+        sim.stop_requested = True        # checkpoint and stop at the end of this step
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, on_signal)
+
+
+def _announce_run(comm, scene, sim, folder, ck_path, meta):
+    """Rank 0: the "running" marker and the first line of the log."""
+    from . import output
+    info = dict(scene=scene.path, ranks=comm.size, numba_threads=_threads(), particles=sim.n_global)
+    if ck_path:
+        info.update(restarted_from=str(ck_path), restart_t=meta["t"], restart_step=meta["step"])
+    output.write_marker(folder, "running", **info)
+    how = f", restarted from {ck_path} (t = {meta['t']:.6g} s, step {meta['step']})" if ck_path else ""
+    print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
+          f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
+          flush=True)
+
+
+def _report_run_end(comm, scene, sim, folder, last):
+    """Rank 0: the marker of a run that ended without error, stopped or complete."""
+    from . import output
+    st = sim.stepper
+    if sim.stopped:
+        output.write_marker(folder, "interrupted" if sim.stopped == "signal" else "stopped",
+                            scene=scene.path, t=st.t, step=st.step_count, checkpoint=str(sim.last_checkpoint))
+        print(f"[mpisph] stopped at t = {st.t:.6g} s, step {st.step_count}; "
+              f"continue with: mpisph run {scene.path} --restart {folder}", flush=True)
+        return
+    output.write_marker(folder, "complete", scene=scene.path, ranks=comm.size, numba_threads=_threads(),
+                        particles=sim.n_global, steps=st.step_count, t_end=st.t, wall_seconds=sim.wall_seconds,
+                        particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
+                        final=last, timers=sim.timers)
 
 
 def _threads():
