@@ -48,6 +48,8 @@ def read(path):
             out = {"n": n, "time": h["time"][:n], "x": h["x"][:], "scene": json.loads(h.attrs["scene_json"])}
             for k in ("depth", "velocity", "discharge", "froude"):
                 out[k] = h[k][:n]
+            if "density" in h:                # the depth-mean density (files since 2026-12)
+                out["density"] = h["density"][:n]
     except (OSError, KeyError, ValueError) as exc:
         raise ProfileError(f"{path} is not a readable mpisph profiles file: {exc}") from None
     if n == 0:
@@ -105,6 +107,35 @@ def station_table(d, window=None):
                velocity_m_s=m["v"], velocity_sd_m_s=s["v"], q_m2_s=m["q"], q_sd_m2_s=s["q"],
                froude=m["fr"], froude_sd=s["fr"], records=np.isfinite(h).sum(0)[wet])
     return tab, (t0, t1), int(rec.sum())
+
+
+def pressure_push(d, window, x_a, x_b):
+    """The streamwise push of the density field over [x_a, x_b): -dP/dx with
+    P = c_s^2 (rho_mean - rho0) H, the depth integral of the linearised Tait
+    pressure (E3) at the station's depth-mean density, as a fraction of the
+    pull of gravity along the bed, rho0 g H sin(theta), both over the reach.
+
+    In uniform flow the bed stress meets the pull; a positive push is what the
+    bed must take on top of it.  The slope of P is a least-squares line
+    through the window's station means.  None if the file has no density."""
+    if "density" not in d:
+        return None
+    t = d["time"]
+    t0, t1 = window_of(d, window)
+    rec = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    sc = d["scene"]
+    rho0 = sc["particles"]["rho0_kg_m3"]
+    c_s = sc["physics"]["sound_speed_factor"] * sc["physics"]["max_speed_m_s"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        h = np.nanmean(d["depth"][rec], 0)
+        rho = np.nanmean(d["density"][rec], 0)
+    x = d["x"]
+    sel = (x >= x_a) & (x < x_b) & np.isfinite(h) & np.isfinite(rho)
+    if sel.sum() < 3:
+        return None
+    slope = np.polyfit(x[sel], c_s ** 2 * (rho[sel] - rho0) * h[sel], 1)[0]
+    return float(-slope / (rho0 * gravity(d) * math.sin(bed_angle(d)) * np.mean(h[sel])))
 
 
 def _sub_means(x, values, x0, x1, length=SUB_REACH_M):

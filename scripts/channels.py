@@ -15,11 +15,14 @@ run, over the last ``--window-s`` seconds of its records (mpisph.channel):
   10 m sub-reaches all hold its mean depth within ``--tol``;
 * over it: the depth, the Manning n by E8 with the bed slope
   (``n_channel``) and by the energy line's slope (``n_energy``), the largest
-  departure of a sub-reach's n (``spread_pct``), and the change of n between
-  the window's halves (``drift_pct``).
+  departure of a sub-reach's n (``spread_pct``), the change of n between
+  the window's halves (``drift_pct``), and the push of the density field's
+  pressure gradient as a share of the pull of gravity (``push_pct``,
+  mpisph.channel.pressure_push).
 
 The scene stored in ``profiles.h5`` gives q, dx, the bed model (``manning``:
-the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough).
+the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough;
+``+reinit`` where the hydrostatic re-initialisation ran).
 Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
 against D_a by model, with the reaches' n beside them.
 """
@@ -33,10 +36,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import calibration as cal  # noqa: E402
-from mpisph.channel import ProfileError, bed_angle, gravity, read, reach_n, station_table, uniform_reach  # noqa: E402
+from mpisph.channel import (ProfileError, bed_angle, gravity, pressure_push, read, reach_n, station_table,  # noqa: E402
+                            uniform_reach)
 
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
-           "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "run")
+           "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "run")
 
 
 def parse_spec(spec):
@@ -67,7 +71,7 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
         sc = tomllib.loads(Path(scene_path).read_text())
         gx, gy = sc["physics"]["gravity_m_s2"]
         theta, g = math.atan2(gx, -gy), math.hypot(gx, gy)
-        window, halves = "see docs", None
+        window, halves, push = "see docs", None, None
     else:
         run = Path(run)
         d = read(run / "profiles.h5")
@@ -85,15 +89,18 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
     if window != "see docs":
         halves = [reach_n(station_table(d, w)[0], x_a, x_end, slope, g, theta)["n_e8"]
                   for w in ((window[0], 0.5 * sum(window)), (0.5 * sum(window), window[1]))]
+        push = pressure_push(d, window, x_a, x_end)
         window = f"{window[0]:.1f}-{window[1]:.1f}"
     q, dx = sc["inflow"]["discharge_m2s"], sc["particles"]["dx_m"]
     manning = "manning_friction" in sc["effects"]
+    model = ("manning" if manning else "paper") + ("+reinit" if "hydrostatic_reinit" in sc["effects"] else "")
     depth_target = float(cal.normal_depth(q, n_target, slope))
-    return dict(q_m2s=q, dx_m=dx, d_a=dx / depth_target, model="manning" if manning else "paper",
+    return dict(q_m2s=q, dx_m=dx, d_a=dx / depth_target, model=model,
                 coefficient=sc["walls"]["manning_n" if manning else "c_rough"], n_target=n_target,
                 depth_target_m=depth_target, n_reach=n_reach, n_channel=r["n_e8"], depth_channel_m=r["depth"],
                 window_s=window, reach_m=f"{x_a:.0f}-{x_end:.0f}", spread_pct=100 * r["spread"],
                 n_energy=r["n_energy"], drift_pct=100 * (halves[1] / halves[0] - 1) if halves else math.nan,
+                push_pct=100 * push if push is not None else math.nan,
                 run=str(run))
 
 
@@ -110,7 +117,7 @@ def plot(rows, png):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for model, colour in (("paper", "tab:red"), ("manning", "tab:blue")):
+    for model, colour in (("paper", "tab:red"), ("manning", "tab:blue"), ("manning+reinit", "tab:green")):
         sel = [r for r in rows if r["model"] == model]
         if not sel:
             continue
@@ -130,15 +137,15 @@ def plot(rows, png):
     fig.savefig(png, dpi=120)
 
 
-def relation(rows):
+def relation(rows, model="manning"):
     """The design relation n_in = r n_target (calibration.MANNING_IN_OVER_N)
     scored on the Manning channels, as used and fitted leave-one-out: each
     channel's r_i = n_in_i / n_channel_i is the ratio that would have put it
     on its target (n_channel taken proportional to n_in); leaving channel i
     out, r is the mean of the others' r_j, and channel i's error is
     n_channel_i r / n_in_i - 1.  Returns (as used, leave-one-out) lists of
-    relative errors, or None with fewer than three channels."""
-    sel = [r for r in rows if r["model"] == "manning"]
+    relative errors, or None with fewer than three channels of ``model``."""
+    sel = [r for r in rows if r["model"] == model]
     if len(sel) < 3:
         return None
     used = [r["n_channel"] / r["n_target"] - 1 for r in sel]
@@ -168,16 +175,19 @@ def main(argv=None):
               f"{n_target:.5g} ({100 * (r['n_channel'] / n_target - 1):+.2f} %; energy line "
               f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "
               f"{r['depth_target_m']:.4g} ({100 * (r['depth_channel_m'] / r['depth_target_m'] - 1):+.2f} %), "
-              f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %")
-    rel = relation(rows)
-    if rel:
+              f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %, "
+              f"push {r['push_pct']:+.1f} % of the pull")
+    for model in sorted({r["model"] for r in rows if r["model"].startswith("manning")}):
+        rel = relation(rows, model)
+        if not rel:
+            continue
         for name, err in zip(("as used (n_in = n_target)", "fitted leave-one-out (n_in = r n_target)"), rel):
             e = 100 * np.abs(err)
-            print(f"Manning channels, {name}: median |n error| {np.median(e):.2f} %, worst {e.max():.2f} %")
+            print(f"{model} channels, {name}: median |n error| {np.median(e):.2f} %, worst {e.max():.2f} %")
         gap = [100 * abs(r["n_channel"] / r["n_reach"] - 1) for r in rows
-               if r["model"] == "manning" and np.isfinite(r["n_reach"])]
+               if r["model"] == model and np.isfinite(r["n_reach"])]
         if gap:
-            print(f"Manning channels against their reaches: median |n gap| {np.median(gap):.2f} %, "
+            print(f"{model} channels against their reaches: median |n gap| {np.median(gap):.2f} %, "
                   f"worst {max(gap):.2f} %")
     if a.csv:
         write_csv(rows, a.csv)

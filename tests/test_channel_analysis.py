@@ -118,3 +118,25 @@ def test_design_relation_as_used_and_leave_one_out():
     used, loo = rel(rows)
     assert loo[0] == pytest.approx(1.10 / 1.02 - 1, rel=1e-12)
     assert rel(rows[:2]) is None and rel([dict(r, model="paper") for r in rows]) is None
+
+
+def test_pressure_push_is_the_gradient_of_the_depth_integrated_tait_pressure():
+    """A depth-mean density falling linearly along a uniform depth: the push
+    -dP/dx, P = c_s^2 (rho - rho0) H, over the pull rho0 g H sin(theta); a
+    uniform density pushes nothing, and a file without density gives None."""
+    from mpisph.channel import pressure_push
+    theta, c_s, h = math.atan(S0), 40.0, 0.5
+    x = np.arange(0.0, 150.0, 0.5)
+    drho = -0.005                                   # kg/m^3 per m
+    rho = 1002.0 + drho * x
+    scene = dict(particles=dict(rho0_kg_m3=1000.0),
+                 physics=dict(sound_speed_factor=10.0, max_speed_m_s=c_s / 10,
+                              gravity_m_s2=[G * math.sin(theta), -G * math.cos(theta)]))
+    d = dict(time=np.array([0.0, 1.0]), x=x, scene=scene, depth=np.full((2, len(x)), h),
+             density=np.tile(rho, (2, 1)))
+    expected = -c_s ** 2 * drho * h / (1000.0 * G * math.sin(theta) * h)
+    assert pressure_push(d, (0.0, 1.0), 20.0, 140.0) == pytest.approx(expected, rel=1e-9)
+    d["density"] = np.full((2, len(x)), 1001.0)
+    assert abs(pressure_push(d, (0.0, 1.0), 20.0, 140.0)) < 1e-12
+    del d["density"]
+    assert pressure_push(d, (0.0, 1.0), 20.0, 140.0) is None
