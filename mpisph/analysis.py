@@ -128,22 +128,9 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
     depth, disch = d["depth"][rec], d["discharge"][rec]
     with np.errstate(invalid="ignore", divide="ignore"):
         vel = disch / depth
-    if sc.get("domain", {}).get("periodic_x"):
-        # a periodic reach is uniform along x by construction: the whole reach is
-        # one station, and "steady" is judged on its mean velocity's trend over
-        # the window (a reach of a few hundred particles fluctuates by a few %
-        # about its mean; see cases/uniform_reach_tiny.toml)
-        with np.errstate(invalid="ignore"):
-            h_t, q_t = np.nanmean(depth, 1), np.nanmean(disch, 1)
-        v_t = q_t / h_t
-        t = d["time"][rec]
-        trend = abs(np.polyfit(t, v_t, 1)[0]) * (t[-1] - t[0])
-        if not np.all(np.isfinite(v_t)) or trend > tol_time * abs(np.mean(v_t)):
-            raise AnalysisError(f"{path}: the reach's mean velocity changes by {trend:.3g} m/s "
-                                f"({100 * trend / abs(np.mean(v_t)):.2g} %) over the last {window:g} of the run "
-                                f"(t = {t[0]:.4g} .. {t[-1]:.4g} s), more than --tol-time {tol_time:g}: "
-                                f"not steady; run longer or loosen --tol-time")
-        reach = (0, depth.shape[1])
+    periodic = bool(sc.get("domain", {}).get("periodic_x"))
+    if periodic:
+        reach = _steady_reach(path, d, rec, depth, disch, window, tol_time)
     else:
         reach = uniform_reach(depth, vel, tol_time, tol_x)
     if reach is None:
@@ -155,18 +142,42 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
     V = q / H
     dx = sc["particles"]["dx_m"]
     n_man = float(cal.manning_n(H, V, s0))
+    half = 0.5 * (d["x"][1] - d["x"][0]) if len(d["x"]) > 1 else 0.0
     out = dict(path=str(path), t0=float(d["time"][k0]), t1=float(d["time"][-1]), records=n - k0,
-               x0=float(d["x"][a_] - 0.5 * (d["x"][1] - d["x"][0] if len(d["x"]) > 1 else 0)),
-               x1=float(d["x"][b_ - 1] + 0.5 * (d["x"][1] - d["x"][0] if len(d["x"]) > 1 else 0)),
+               x0=float(d["x"][a_] - half), x1=float(d["x"][b_ - 1] + half),
                stations=b_ - a_, depth=H, velocity=V, q=q, slope=s0, manning_n=n_man,
                ks=float(cal.ks_from_n(n_man, H, g)), u_star=float(cal.shear_velocity(H, s0, g)),
                d_a=dx / H, density=float(np.nanmean(d["density"][rec][:, a_:b_])),
                c_rough=sc["walls"]["c_rough"], alpha=sc["physics"]["alpha"], dx=dx,
                depth_time_range=float(np.max(np.ptp(depth[:, a_:b_], 0)) / H),
                velocity_x_range=float(np.ptp(np.nanmean(vel[:, a_:b_], 0)) / V))
-    out["bed"] = bed_shear(d, sc, rec, s0, g) if sc.get("domain", {}).get("periodic_x") else None
-    # vertical profile(s) inside the reach
-    out["profile"] = None
+    out["bed"] = bed_shear(d, sc, rec, s0, g) if periodic else None
+    out["profile"] = vertical_profile(d, sc, rec, out, fit_z, s0, g)
+    return out
+
+
+def _steady_reach(path, d, rec, depth, disch, window, tol_time):
+    """A periodic reach is uniform along x by construction: the whole reach is
+    one station, and "steady" is judged on its mean velocity's trend over the
+    window (a reach of a few hundred particles fluctuates by a few % about its
+    mean; see cases/uniform_reach_tiny.toml).  Raises AnalysisError if not."""
+    with np.errstate(invalid="ignore"):
+        h_t, q_t = np.nanmean(depth, 1), np.nanmean(disch, 1)
+    v_t = q_t / h_t
+    t = d["time"][rec]
+    trend = abs(np.polyfit(t, v_t, 1)[0]) * (t[-1] - t[0])
+    if not np.all(np.isfinite(v_t)) or trend > tol_time * abs(np.mean(v_t)):
+        raise AnalysisError(f"{path}: the reach's mean velocity changes by {trend:.3g} m/s "
+                            f"({100 * trend / abs(np.mean(v_t)):.2g} %) over the last {window:g} of the run "
+                            f"(t = {t[0]:.4g} .. {t[-1]:.4g} s), more than --tol-time {tol_time:g}: "
+                            f"not steady; run longer or loosen --tol-time")
+    return 0, depth.shape[1]
+
+
+def vertical_profile(d, sc, rec, out, fit_z, s0, g):
+    """The first vertical profile inside the reach [out x0, x1]: the window's
+    mean u(z), its log-law fit (E19-E23) and eddy viscosities; None if none."""
+    H, dx = out["depth"], out["dx"]
     for vp in d["vertical"]:
         if not out["x0"] <= vp["x"] <= out["x1"]:
             continue
@@ -184,15 +195,15 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
         with np.errstate(invalid="ignore", divide="ignore"):
             dudz = np.gradient(u[ok], z[ok]) if ok.sum() >= 3 else np.full(ok.sum(), np.nan)
             nu_measured = g * s0 * (H - z[ok]) / dudz
-        out["profile"] = dict(x=vp["x"], z=z[ok].tolist(), u=u[ok].tolist(), a=a, b=b, rms=rms,
-                              a_over_u_star=a / out["u_star"], c_e=float(c_e),
-                              nu_e22=cal.eddy_viscosity(z[ok], H, s0, a, g).tolist(),
-                              nu_measured=nu_measured.tolist(),
-                              nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
-                              u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
-        out["profile"].update(viscous_regime(sc, z[ok], nu_measured, H))
-        break
-    return out
+        prof = dict(x=vp["x"], z=z[ok].tolist(), u=u[ok].tolist(), a=a, b=b, rms=rms,
+                    a_over_u_star=a / out["u_star"], c_e=float(c_e),
+                    nu_e22=cal.eddy_viscosity(z[ok], H, s0, a, g).tolist(),
+                    nu_measured=nu_measured.tolist(),
+                    nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
+                    u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
+        prof.update(viscous_regime(sc, z[ok], nu_measured, H))
+        return prof
+    return None
 
 
 def viscous_regime(sc, z, nu_measured, H):
