@@ -157,18 +157,13 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     its run; ``row_speeds`` (one per inflow row) is the inflow's velocity
     profile, scaled to carry q (mpisph.channel.row_speeds)."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
-    theta = math.atan(d["slope"])
-    gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
-    rows = max(1, round(depth / dx))
-    top = 0.5 * dx + rows * dx
     periodic = kind == "periodic"
     rows_in = max(1, round(inflow_ratio * depth / dx))
     u_in = d["q"] / (rows_in * dx) * (max(row_speeds) / (sum(row_speeds) / len(row_speeds)) if row_speeds else 1.0)
     v_max = SPEED_MARGIN * (v if periodic else max(v, u_in))
     if length_m is None:
         length_m = max(10.0, 4.0 * depth) if periodic else 400.0
-    cols = max(1, round(length_m / dx))
-    length_m = cols * dx
+    length_m = max(1, round(length_m / dx)) * dx
     if end_s is None:
         end_s = 4.0 * v / (2 * 9.81 * d["slope"]) if periodic else 2.0 * length_m / v
     name = name or (f"{'reach' if periodic else 'channel'}_q{d['q']:g}_n{d['n']:g}")
@@ -179,13 +174,25 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     if not periodic:
         effects += ["inflow", "outflow"]
     effects += [e for e in extra_effects if e not in effects]
-    x0 = 0.0 if periodic else -0.5
-    x1 = length_m if periodic else length_m + 1.0
+    x0, x1 = (0.0, length_m) if periodic else (-0.5, length_m + 1.0)
     body = [
         f'name = "{name}"',
         f'description = "designed for q = {d["q"]:g}, n = {d["n"]:g}, S0 = {d["slope"]:g}"',
         "effects = [" + ", ".join(f'"{e}"' for e in effects) + "]",
         "",
+        *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning),
+        *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds)),
+        *_record_lines(name, periodic, length_m, end_s),
+    ]
+    return "\n".join(body), info
+
+
+def _medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning):
+    """[domain], [particles], [physics] and [walls] of a designed scene."""
+    dx, depth = d["dx"], d["depth"]
+    theta = math.atan(d["slope"])
+    gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
+    return [
         "[domain]",
         f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {2.5 * depth + 1.0:.4g}",
         f"periodic_x = {'true' if periodic else 'false'}",
@@ -202,18 +209,29 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f"segments = [[{x0:g}, 0.0, {x1:g}, 0.0]]",
         "",
     ]
-    if periodic:
-        body += ["[[fluid]]", "x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
-                 f"y_max_m = {top:.6g}", f"vx_m_s = {v:.4g}", ""]
-    else:
-        body += ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * dx:.6g}",
-                 "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}",
-                 *([f"row_speeds_m_s = [{', '.join(f'{v:g}' for v in row_speeds)}]"] if row_speeds else []), "",
-                 "[outflow]", f"x_m = {length_m:g}", ""]
-    body += ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
-             "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
-             f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
-             "[time]", f"end_s = {end_s:.4g}", f"cfl = {CFL:g}", "",
-             *([] if periodic else ["[checkpoint]", f"interval_s = {end_s / 8:.4g}", ""]),
-             "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
-    return "\n".join(body), info
+
+
+def _fill_lines(d, length_m):
+    """A periodic reach's lattice: whole rows to the normal depth, moving at V."""
+    dx = d["dx"]
+    top = 0.5 * dx + max(1, round(d["depth"] / dx)) * dx
+    return ["[[fluid]]", "x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
+            f"y_max_m = {top:.6g}", f"vx_m_s = {d['velocity']:.4g}", ""]
+
+
+def _feed_lines(d, length_m, rows_in, row_speeds):
+    """A channel's [inflow] (rows_in rows, the row speeds if given) and [outflow]."""
+    return ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * d['dx']:.6g}",
+            "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}",
+            *([f"row_speeds_m_s = [{', '.join(f'{v:g}' for v in row_speeds)}]"] if row_speeds else []), "",
+            "[outflow]", f"x_m = {length_m:g}", ""]
+
+
+def _record_lines(name, periodic, length_m, end_s):
+    """[profiles], [time], [checkpoint] (a channel's: every eighth of its run) and [output]."""
+    return ["[profiles]", f"interval_s = {max(0.5, round(end_s / 200, 1)):g}", "dx_m = 0.5",
+            "x_start_m = 0.0", f"x_end_m = {length_m:g}", "bed_y_m = 0.0",
+            f"vertical_x_m = [{0.5 * length_m if periodic else 0.75 * length_m:g}]", "",
+            "[time]", f"end_s = {end_s:.4g}", f"cfl = {CFL:g}", "",
+            *([] if periodic else ["[checkpoint]", f"interval_s = {end_s / 8:.4g}", ""]),
+            "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
