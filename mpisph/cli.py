@@ -24,6 +24,16 @@ def _parser():
     ap = argparse.ArgumentParser(prog="mpisph", description=__doc__.splitlines()[0])
     ap.add_argument("--version", action="version", version=f"mpisph {__version__}")
     sub = ap.add_subparsers(dest="cmd", required=True)
+    _run_parser(sub)
+    c = sub.add_parser("check", help="print particle count, h, c_s, dt, memory and cost without running")
+    c.add_argument("scene")
+    sub.add_parser("warmup", help="compile the numba kernels once (serially) into the cache")
+    _design_parser(sub)
+    _calibrate_parser(sub)
+    return ap
+
+
+def _run_parser(sub):
     r = sub.add_parser("run", help="run a scene")
     r.add_argument("scene", help="scene TOML file (see cases/)")
     r.add_argument("--out", help="run folder (default: the scene's output.folder)")
@@ -38,9 +48,9 @@ def _parser():
     r.add_argument("--checkpoint-steps", type=int, metavar="N", help="also a checkpoint every N steps")
     r.add_argument("--stop-after-steps", type=int, metavar="N",
                    help="stop after N steps with a checkpoint (to split a run into jobs; go on with --restart)")
-    c = sub.add_parser("check", help="print particle count, h, c_s, dt, memory and cost without running")
-    c.add_argument("scene")
-    sub.add_parser("warmup", help="compile the numba kernels once (serially) into the cache")
+
+
+def _design_parser(sub):
     d = sub.add_parser("design", help="SPH settings (dx, alpha, C_rough) and cost for a channel's q, n and slope")
     d.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
     d.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
@@ -64,6 +74,9 @@ def _parser():
     d.add_argument("--inflow-profile", metavar="REACH_RUN",
                    help="feed a channel scene with the velocity profile of this periodic reach's run "
                         "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
+
+
+def _calibrate_parser(sub):
     k = sub.add_parser("calibrate", help="find C_rough for a target Manning n by short periodic-reach runs")
     k.add_argument("--manning", type=float, required=True, metavar="N", help="target Manning n")
     k.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
@@ -83,7 +96,6 @@ def _parser():
                    help="the bed: the Manning bed (default; its coefficient is an n) or the paper's E17 (C_rough)")
     k.add_argument("--out", default="runs/calibrate", help="folder for the runs (default runs/calibrate)")
     k.add_argument("--write-scene", metavar="FILE", help="write the calibrated periodic reach scene here")
-    return ap
 
 
 def _fail(msg, code=2):

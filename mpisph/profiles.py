@@ -71,48 +71,52 @@ class ProfileRecorder:
         self.planned = self.n_rec
         self.count = 0
         self.mpio = use_mpio(decomp) if parallel is None else parallel
+        if resume is not None:
+            self._resume(int(resume))
+            return
         attrs = {f"scene.{k}": _attr(v) for k, v in scene.resolved().items()}
         attrs["scene_json"] = scene.to_json()
         attrs["records"] = 0
-        def create(h):
-            h.attrs.update(attrs)
-            h.create_dataset("x", data=self.x).attrs["units"] = "m"
-            # records grow along axis 0 (a restart may run longer than planned)
-            t = h.create_dataset("time", shape=(self.n_rec,), maxshape=(None,), chunks=(min(self.n_rec, 1024),),
-                                 dtype="f8", fillvalue=np.nan)
-            t.attrs["units"] = "s"
-            for name, unit in FIELDS.items():
-                h.create_dataset(name, shape=(self.n_rec, len(self.x)), maxshape=(None, len(self.x)),
-                                 chunks=(1, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
-            for i, xv in enumerate(self.vx_at):
-                g = h.create_group(f"vertical/{i}")
-                g.attrs["x_m"] = xv
-                g.create_dataset("z", data=(np.arange(self.nz) + 0.5) * self.dx).attrs["units"] = "m above the bed"
-                g.create_dataset("u", shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
-                                 dtype="f8", fillvalue=np.nan).attrs["units"] = "m/s"
-                g.create_dataset("z_mean", shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
-                                 dtype="f8", fillvalue=np.nan).attrs["units"] = "m above the bed"
-            for k in self.impulses:
-                h.create_dataset(f"impulse/{IMPULSES[k]}", shape=(self.n_rec,), maxshape=(None,),
-                                 chunks=(min(self.n_rec, 1024),), dtype="f8", fillvalue=np.nan).attrs["units"] = "N s/m"
-        if resume is not None:
-            # a restart: records up to the checkpoint stay, later ones are blanked
-            self.count = int(resume)
-            if decomp.rank == 0:
-                with h5py.File(self.path, "a") as h:
-                    h.attrs["records"] = self.count
-                    for name in self._datasets(h):
-                        if h[name].shape[0] > self.count:
-                            h[name][self.count:] = np.nan
-                    self.n_rec = h["time"].shape[0]          # rows in the file; grown as needed
-            self.n_rec = decomp.bcast(self.n_rec)
-            return
         if self.mpio:
             with h5py.File(self.path, "w", driver="mpio", comm=decomp.comm) as h:
-                create(h)
+                self._create(h, attrs)
         elif decomp.rank == 0:
             with h5py.File(self.path, "w") as h:
-                create(h)
+                self._create(h, attrs)
+
+    def _create(self, h, attrs):
+        """The file's attributes and its datasets, sized for the planned records;
+        records grow along axis 0 (a restart may run longer than planned)."""
+        h.attrs.update(attrs)
+        h.create_dataset("x", data=self.x).attrs["units"] = "m"
+        t = h.create_dataset("time", shape=(self.n_rec,), maxshape=(None,), chunks=(min(self.n_rec, 1024),),
+                             dtype="f8", fillvalue=np.nan)
+        t.attrs["units"] = "s"
+        for name, unit in FIELDS.items():
+            h.create_dataset(name, shape=(self.n_rec, len(self.x)), maxshape=(None, len(self.x)),
+                             chunks=(1, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
+        for i, xv in enumerate(self.vx_at):
+            g = h.create_group(f"vertical/{i}")
+            g.attrs["x_m"] = xv
+            g.create_dataset("z", data=(np.arange(self.nz) + 0.5) * self.dx).attrs["units"] = "m above the bed"
+            for k, unit in (("u", "m/s"), ("z_mean", "m above the bed")):
+                g.create_dataset(k, shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
+                                 dtype="f8", fillvalue=np.nan).attrs["units"] = unit
+        for k in self.impulses:
+            h.create_dataset(f"impulse/{IMPULSES[k]}", shape=(self.n_rec,), maxshape=(None,),
+                             chunks=(min(self.n_rec, 1024),), dtype="f8", fillvalue=np.nan).attrs["units"] = "N s/m"
+
+    def _resume(self, count):
+        """A restart: the records up to the checkpoint's ``count`` stay, later ones are blanked."""
+        self.count = count
+        if self.decomp.rank == 0:
+            with h5py.File(self.path, "a") as h:
+                h.attrs["records"] = self.count
+                for name in self._datasets(h):
+                    if h[name].shape[0] > self.count:
+                        h[name][self.count:] = np.nan
+                self.n_rec = h["time"].shape[0]          # rows in the file; grown as needed
+        self.n_rec = self.decomp.bcast(self.n_rec)
 
     def _datasets(self, h):
         return (["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]

@@ -9,8 +9,7 @@ from conftest import ROOT
 
 LIMIT = 60
 # (file, function): still over LIMIT lines, to be cut (docs/architecture.md)
-STILL_LONG = {("mpisph/kernels/walls.py", "wall_forces"),
-              ("mpisph/cli.py", "_parser"), ("mpisph/profiles.py", "__init__")}
+STILL_LONG = {("mpisph/kernels/walls.py", "wall_forces")}
 SCRIPT_IMPORTS = {("accuracy_cost", "table1"), ("reach_from_run", "table1")}
 
 
