@@ -104,6 +104,22 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
                 run=str(run))
 
 
+def trend(run, x_a, x_b, step_s=10.0, count=8):
+    """n by E8 over [x_a, x_b) in the last ``count`` windows of ``step_s``
+    seconds of a run folder's records: [(window end, n)], oldest first."""
+    d = read(Path(run) / "profiles.h5")
+    theta, g = bed_angle(d), gravity(d)
+    t1 = float(d["time"][-1])
+    out = []
+    for k in range(count, 0, -1):
+        w = (t1 - step_s * k, t1 - step_s * (k - 1))
+        if w[0] < float(d["time"][0]):
+            continue
+        tab = station_table(d, w)[0]
+        out.append((w[1], reach_n(tab, x_a, x_b, math.tan(theta), g, theta)["n_e8"]))
+    return out
+
+
 def write_csv(rows, path):
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS)
@@ -161,6 +177,8 @@ def main(argv=None):
     ap.add_argument("--window-s", type=float, default=20.0, help="the last this many seconds of records (default 20)")
     ap.add_argument("--tol", type=float, default=0.02, help="uniformity of the reach's 10 m depths (default 0.02)")
     ap.add_argument("--csv"), ap.add_argument("--png")
+    ap.add_argument("--trend", nargs=2, type=float, metavar=("X_A", "X_B"),
+                    help="also print n over [X_A, X_B) m in each of the last eight 10 s windows (is it steady?)")
     a = ap.parse_args(argv)
     rows = []
     for spec in a.runs:
@@ -171,6 +189,9 @@ def main(argv=None):
             sys.stderr.write(f"channels.py: error: {exc}\n")
             return 2
         rows.append(r)
+        if a.trend and "=" not in run:
+            print(f"{run}: n over {a.trend[0]:g}-{a.trend[1]:g} m in 10 s windows ending at "
+                  + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in trend(run, *a.trend)))
         print(f"{run}: {r['model']} {r['coefficient']:.5g}, D_a {r['d_a']:.3f}: n {r['n_channel']:.5g} against "
               f"{n_target:.5g} ({100 * (r['n_channel'] / n_target - 1):+.2f} %; energy line "
               f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "
