@@ -2,6 +2,7 @@
 
     mpiexec -n 2 .venv/bin/python -m mpi4py scripts/reach_from_run.py CHECKPOINT --x0 100 [--length 8]
         [--row 0.004:2] [--sound-speed-factor 10] [--relaxations 4] [--out runs/reach_from_run]
+    ... scripts/reach_from_run.py CHECKPOINT --x0 100 --scene REACH.toml
 
 The reach is scripts/table1.py's for the Table 1 row (the model of
 docs/table1.md: its walls, friction, alpha, h/dx and run length), but its
@@ -12,6 +13,10 @@ volume, so the depth is the one the cut carries.  Prints the reach's depth,
 velocity and Manning n (E8) from its profiles.h5, as table1.py does: an
 experiment on whether the resistance a reach measures depends on how its
 particles are arranged (docs/developing_channel.md).
+
+``--scene REACH.toml`` takes the reach's scene from a file instead (e.g. the
+Manning-bed reach of ``mpisph calibrate``, runs/.../iter1/scene.toml); the cut
+is then the scene's periodic length, and the run its time.end_s.
 
 CHECKPOINT ``lattice`` keeps table1.py's own lattice start; ``--jitter F``
 then moves each particle by a uniform random offset in [-F dx, F dx] along
@@ -55,6 +60,7 @@ def main(argv=None):
     ap.add_argument("--sound-speed-factor", type=float, default=10.0, help="c_s = factor x 1.3 V (table1.py)")
     ap.add_argument("--relaxations", type=float, default=4.0)
     ap.add_argument("--jitter", type=float, default=0.0, help="with CHECKPOINT lattice: offsets up to this many dx")
+    ap.add_argument("--scene", help="the periodic reach's scene file (instead of --row's table1.py reach)")
     ap.add_argument("--out", default="runs/reach_from_run")
     a = ap.parse_args(argv)
     if a.checkpoint != "lattice" and a.x0 is None:
@@ -68,9 +74,17 @@ def main(argv=None):
     from mpisph.scene import from_dict
     from mpisph.simulation import Simulation
     comm = world()
-    row = table1.pick([a.row], 1)[0]
-    text = table1.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
-                              sound_speed_factor=a.sound_speed_factor)
+    if a.scene:
+        text = Path(a.scene).read_text()
+        dom = tomllib.loads(text)["domain"]
+        if not dom.get("periodic_x"):
+            ap.error(f"--scene {a.scene}: domain.periodic_x must be true (a periodic reach)")
+        a.length = dom["x_max_m"] - dom["x_min_m"]
+        row = None
+    else:
+        row = table1.pick([a.row], 1)[0]
+        text = table1.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
+                                  sound_speed_factor=a.sound_speed_factor)
     folder = Path(a.out)
     if comm.rank == 0:
         output.prepare_folder(folder, True)
@@ -92,7 +106,7 @@ def main(argv=None):
     wall = time.perf_counter() - t0
     if comm.rank == 0:
         res = analyse(folder / "profiles.h5")
-        h_sim = float(table1.cal.normal_depth(row["q_m2s"], res["manning_n"], table1.S0))
+        h_sim = float(table1.cal.normal_depth(row["q_m2s"], res["manning_n"], table1.S0)) if row else math.nan
         out = dict(checkpoint=a.checkpoint, x0=a.x0, length=a.length, jitter=a.jitter, particles=count,
                    depth=res["depth"], velocity=res["velocity"], manning_n=res["manning_n"], H_sim=h_sim,
                    a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan), wall_s=wall)
