@@ -137,6 +137,7 @@ class HydrostaticReinitParams:
 @dataclass
 class Outflow:
     x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
+    buffer_m: float = bounded(0.0, 0, note=", 0 meaning none")  # outflow: particles in [x_m - buffer_m, x_m) keep the velocity and density they entered with
 
 
 @dataclass
@@ -488,6 +489,10 @@ def _validate_inflow(scene, path):
                                                  f"(more than 1e9): shorten the channel or coarsen particles.dx_m")
     if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
         raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
+    if "outflow" in scene.effects and not scene.outflow.x_m - scene.outflow.buffer_m > c.x_m:
+        raise SceneError(path, "outflow.buffer_m", f"the buffer [outflow.x_m - buffer_m, outflow.x_m) must lie "
+                                                   f"downstream of inflow.x_m = {c.x_m} (got buffer_m = "
+                                                   f"{scene.outflow.buffer_m} with x_m = {scene.outflow.x_m})")
 
 
 def _validate_time_and_output(scene, path):

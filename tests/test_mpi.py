@@ -114,14 +114,19 @@ def test_manning_bed_two_ranks_equal_one_rank(tmp_path):
     assert one["vx"].mean() < plain["vx"].mean() - 1e-3
 
 
-def test_manning_channel_two_ranks_equal_one_rank(tmp_path):
+@pytest.mark.parametrize("outlet", [(), ("outflow.x_m=1.5", "outflow.buffer_m=0.45")], ids=["plain", "buffer"])
+def test_manning_channel_two_ranks_equal_one_rank(tmp_path, outlet):
     """A channel filling from its inlet with the Manning bed in place of E17:
-    rank 1 starts empty and receives the water; the same state as on one rank."""
+    rank 1 starts empty and receives the water; the same state as on one rank.
+    Also with the outlet at 1.5 m and its buffer (effects.outflow), which
+    the water reaches and leaves through within the run."""
     scene = ROOT / "tests" / "channel_tiny.toml"
-    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02")
+    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02", *outlet)
     one = state(tmp_path, 1, scene, 1500, *opts)
     two = state(tmp_path, 2, scene, 1500, "rebalance_every=20", *opts)
     assert two["n_owned"][-1].min() > 0
+    if outlet:      # ids are given in injection order: the missing ones have left
+        assert one["id"].max() + 1 - len(one["id"]) > 10
     assert_same(one, two)
 
 

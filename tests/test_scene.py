@@ -3,6 +3,7 @@ import copy
 import tomllib
 
 import pytest
+import tomli_w
 
 from mpisph import scene as scn
 from conftest import CASES, cli
@@ -145,3 +146,14 @@ def test_every_declared_bound_is_enforced(section, key, bounds):
             assert err.value.key == f"{section}.{key}"
         else:
             scn.validate(sc, "edge.toml")
+
+
+def test_an_outflow_buffer_over_the_inlet_is_refused(tmp_path):
+    d = tomllib.loads((CASES / "channel_small.toml").read_text())
+    d["outflow"]["buffer_m"] = 25.0                  # [0, 25) m: back to the inlet at x = 0
+    path = write(tmp_path, tomli_w.dumps(d))
+    with pytest.raises(scn.SceneError) as err:
+        scn.load(path)
+    assert "'outflow.buffer_m'" in str(err.value) and "downstream of inflow.x_m" in str(err.value)
+    d["outflow"]["buffer_m"] = 0.45
+    scn.load(write(tmp_path, tomli_w.dumps(d)))
