@@ -74,6 +74,18 @@ def _design_parser(sub):
     d.add_argument("--inflow-profile", metavar="REACH_RUN",
                    help="feed a channel scene with the velocity profile of this periodic reach's run "
                         "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
+    d.add_argument("--outflow-buffer", type=float, metavar="M",
+                   help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
+                        "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")
+
+
+def _outflow_buffer(args, d):
+    """The outlet buffer of a designed channel (m): --outflow-buffer, or by
+    default des.OUTFLOW_BUFFER_SUPPORTS kernel supports (3 h each)."""
+    from . import design as des
+    if args.outflow_buffer is not None:
+        return args.outflow_buffer
+    return des.OUTFLOW_BUFFER_SUPPORTS * 3.0 * des.H_OVER_DX * d["dx"]
 
 
 def _calibrate_parser(sub):
@@ -163,6 +175,8 @@ def design(args):
         return _fail(f"--inflow-depth-ratio must lie in [0.2, 5] (got {args.inflow_depth_ratio})")
     if args.scene_end is not None and not args.scene_end > 0:
         return _fail(f"--scene-end must be > 0 (got {args.scene_end})")
+    if args.outflow_buffer is not None and not args.outflow_buffer >= 0:
+        return _fail(f"--outflow-buffer must be >= 0 (got {args.outflow_buffer})")
     d = cal.design(args.discharge, args.manning, args.slope, alpha=args.alpha, dx=args.dx)
     if args.dx is None:
         # E30's dx to 3 significant figures, and everything recomputed with it
@@ -182,7 +196,8 @@ def design(args):
                 return _fail(f"--inflow-profile: {exc}")
             speeds = row_speeds(z, u, max(1, round(args.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
         text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
-                              inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds)
+                              inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds,
+                              outflow_buffer_m=_outflow_buffer(args, d))
         path = Path(args.write_scene)
         try:
             load_check = path.with_suffix(path.suffix + ".tmp")

@@ -23,6 +23,9 @@ KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md s
 # h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
 # the paper's n
 H_OVER_DX = 1.5
+# the outlet buffer design writes into its channel scenes, in kernel supports (3 h);
+# 0 writes none (effects.outflow, docs/channels.md)
+OUTFLOW_BUFFER_SUPPORTS = 0
 # the Courant coefficient design writes into its scenes (time.cfl; the scene default stays 0.2):
 # the ladder of docs/accuracy_cost.md found 0.3 within the noise of every measure, 0.4 not
 CFL = 0.3
@@ -142,7 +145,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
                extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian",
-               bed_model="paper", inflow_ratio=1.0, row_speeds=None):
+               bed_model="paper", inflow_ratio=1.0, row_speeds=None, outflow_buffer_m=0.0):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
@@ -155,7 +158,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     the design's ``manning_in``; a channel is fed at ``inflow_ratio`` times
     the normal depth (whole particle rows), and checkpoints every eighth of
     its run; ``row_speeds`` (one per inflow row) is the inflow's velocity
-    profile, scaled to carry q (mpisph.channel.row_speeds)."""
+    profile, scaled to carry q (mpisph.channel.row_speeds); a channel's
+    outlet has a buffer of ``outflow_buffer_m`` (effects.outflow; 0: none)."""
     dx, depth, v = d["dx"], d["depth"], d["velocity"]
     periodic = kind == "periodic"
     rows_in = max(1, round(inflow_ratio * depth / dx))
@@ -181,7 +185,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         "effects = [" + ", ".join(f'"{e}"' for e in effects) + "]",
         "",
         *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning),
-        *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds)),
+        *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m)),
         *_record_lines(name, periodic, length_m, end_s),
     ]
     return "\n".join(body), info
@@ -219,12 +223,12 @@ def _fill_lines(d, length_m):
             f"y_max_m = {top:.6g}", f"vx_m_s = {d['velocity']:.4g}", ""]
 
 
-def _feed_lines(d, length_m, rows_in, row_speeds):
-    """A channel's [inflow] (rows_in rows, the row speeds if given) and [outflow]."""
+def _feed_lines(d, length_m, rows_in, row_speeds, buffer_m=0.0):
+    """A channel's [inflow] (rows_in rows, the row speeds if given) and [outflow] (its buffer if > 0)."""
     return ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * d['dx']:.6g}",
             "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}",
             *([f"row_speeds_m_s = [{', '.join(f'{v:g}' for v in row_speeds)}]"] if row_speeds else []), "",
-            "[outflow]", f"x_m = {length_m:g}", ""]
+            "[outflow]", f"x_m = {length_m:g}", *([f"buffer_m = {buffer_m:.6g}"] if buffer_m > 0 else []), ""]
 
 
 def _record_lines(name, periodic, length_m, end_s):
