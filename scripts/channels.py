@@ -115,8 +115,11 @@ def trend(run, x_a, x_b, step_s=10.0, count=8):
         w = (t1 - step_s * k, t1 - step_s * (k - 1))
         if w[0] < float(d["time"][0]):
             continue
-        tab = station_table(d, w)[0]
-        out.append((w[1], reach_n(tab, x_a, x_b, math.tan(theta), g, theta)["n_e8"]))
+        try:
+            n = reach_n(station_table(d, w)[0], x_a, x_b, math.tan(theta), g, theta)["n_e8"]
+        except ProfileError:            # not yet wet there (a filling channel)
+            n = math.nan
+        out.append((w[1], n))
     return out
 
 

@@ -200,15 +200,14 @@ def test_outflow_buffer_lets_a_supercritical_channel_leave_without_drawdown():
     """Supercritical water (Fr about 1.3) cannot feel its outlet, so the depth
     and velocity just upstream of it must be those of the reach upstream.
     The outlet of cases/channel_small.toml (the Manning bed, n 0.022) at
-    10 m with the outflow buffer (effects.outflow): over the last 3 s of
-    10 s (the front passed 10 m at about 4 s), the last metre before the
-    buffer holds the depth and speed of 3-6 m within 10 % (measured: +3 %
-    and -7 % on one numba thread, -2 % and -3 % on two; the flow there is
-    not yet steady).  The negative control is the plain outlet (buffer 0),
-    measured in docs/channels.md: the same channel with its outlet at 12 m
-    had 0.82 of the depth of 3-6 m in its last metre and flowed 16 % faster
-    there, and with its outlet at 10 m it stopped at 4.7 s on a particle
-    driven through the bed at the outlet."""
+    10 m with the outflow buffer (effects.outflow): over 17-20 s (the front
+    passed 10 m at about 4 s), the last metre before the buffer holds the
+    depth and speed of 3-6 m within 8 % (measured 2026-12-19 on one numba
+    thread: -4.8 % and +5.2 %).  The negative control is the plain outlet
+    (buffer 0), measured in docs/channels.md: the same channel with its
+    outlet at 12 m had 0.83 of the depth of 3-6 m in its last metre and
+    flowed 18 % faster there, and with its outlet at 10 m it stopped at
+    4.7 s on a particle driven through the bed at the outlet."""
     import numba
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
@@ -223,9 +222,9 @@ def test_outflow_buffer_lets_a_supercritical_channel_leave_without_drawdown():
     depth, speed = [], []
     threads = numba.get_num_threads()
     numba.set_num_threads(1)            # the realisation measured in docs/channels.md
-    while sim.stepper.t < 10.0 - 1e-9:
-        sim.run(t_end=min(10.0, sim.stepper.t + 0.1), write=False)
-        if sim.stepper.t > 7.0:
+    while sim.stepper.t < 20.0 - 1e-9:
+        sim.run(t_end=min(20.0, sim.stepper.t + 0.1), write=False)
+        if sim.stepper.t > 17.0:
             n = f.n_owned
             k = np.floor(f.x[:n]).astype(int)
             ok = (k >= 0) & (k < 10)
@@ -235,6 +234,6 @@ def test_outflow_buffer_lets_a_supercritical_channel_leave_without_drawdown():
             speed.append(mom)
     numba.set_num_threads(threads)
     h, u = np.mean(depth, 0), np.mean(speed, 0)
-    assert sim.counters()["left"] > 500                     # water has been leaving for 5 s or more (q = 100 per s)
+    assert sim.counters()["left"] > 1500                    # water has been leaving for 15 s (q = 100 per s)
     up_h, up_u = h[3:6].mean(), u[3:6].mean()
-    assert abs(h[8] / up_h - 1) < 0.10 and abs(u[8] / up_u - 1) < 0.10, (h, u)
+    assert abs(h[8] / up_h - 1) < 0.08 and abs(u[8] / up_u - 1) < 0.08, (h, u)

@@ -4,30 +4,50 @@ A particle with x >= ``outflow.x_m`` is removed at the next reordering (the
 start of the next step, before migration).  The effect counts what left, so
 that injected = inside + left holds exactly.
 
-The outflow buffer (``outflow.buffer_m`` > 0, beyond the paper): particles
-in [x_m - buffer_m, x_m) keep the streamwise velocity and the density they
-had at the start of the step, after every Runge-Kutta stage, and move along
-the bed (vy = 0), so they glide out at the height, speed and density they
-entered the buffer with (a frozen vy could carry one through the bed, whose
-force the buffer no longer applies).  They stay the
-neighbours of the water upstream, which then sees a whole kernel with the
-pressure it had itself, not the free end that a dropped particle leaves: the
-inlet's controlled zone does the same upstream (effects.inflow).  Without
-it the end is a free boundary in the pressure field, and since the sound
-speed is many times the flow speed its relief reaches upstream.  Forces
-computed on buffer particles (the bed's among them) are not applied to them.
+The outflow buffer (``outflow.buffer_m`` > 0, beyond the paper): the
+particles in [x_m - buffer_m, x_m) move together along the bed (vy = 0) at
+one speed, the mean streamwise speed at the start of the step of the water
+just upstream, in [x_m - 2 buffer_m, x_m - buffer_m), and keep their step-start density after every
+Runge-Kutta stage.  They stay the neighbours of the water upstream, which
+then sees a whole kernel with the pressure it had itself, not the free end
+that a dropped particle leaves: the inlet's controlled zone does the same
+upstream (effects.inflow).  Without it the end is a free boundary in the
+pressure field, and since the sound speed is many times the flow speed its
+relief reaches upstream.  One speed for all, not each particle's own: a
+particle that entered slow would otherwise crawl through the buffer and the
+water behind it would pile up (docs/channels.md).  The mean is of speeds
+rounded to QUANTUM, summed as integers, so it is exact and the same on any
+rank count.  Forces computed on buffer particles (the bed's among them) are
+not applied to them.
 """
-from ..jit import pjit, prange
+import numpy as np
+
+from ..jit import jit, pjit, prange
 from .base import Effect
+
+QUANTUM = 1e-6          # m/s: the buffer's speeds are summed in these units (exactly, as integers)
+
+
+@jit
+def zone_speeds(n, x_lo, x_hi, x, vx):
+    """(count, sum of vx / QUANTUM rounded) of the particles in [x_lo, x_hi):
+    integer-valued floats, so sums over ranks are exact in any order."""
+    count = 0.0
+    total = 0.0
+    for i in range(n):
+        if x_lo <= x[i] < x_hi:
+            count += 1.0
+            total += np.rint(vx[i] / QUANTUM)
+    return count, total
 
 
 @pjit
-def hold_buffer(n, x_start, x, vx, vy, rho, vx0, rho0):
-    """Particles at x >= x_start get back their step-start vx and rho, and
-    move along the bed (vy = 0)."""
+def hold_buffer(n, x_start, u, x, vx, vy, rho, vx0, rho0):
+    """Particles at x >= x_start move at u along the bed (at their step-start
+    vx where u is NaN: no water upstream yet) with their step-start rho."""
     for i in prange(n):
         if x[i] >= x_start:
-            vx[i] = vx0[i]
+            vx[i] = u if u == u else vx0[i]
             vy[i] = 0.0
             rho[i] = rho0[i]
 
@@ -42,6 +62,8 @@ class Outflow(Effect):
         self.x_out = scene.outflow.x_m
         self.buffer = scene.outflow.buffer_m > 0
         self.x_buffer = self.x_out - scene.outflow.buffer_m
+        self.u_buffer = float("nan")       # this step's buffer speed (m/s), set in begin_step (state: none,
+                                           # since it is computed from the step-start particles)
         self.left_local = 0
         self.left_mass_local = 0.0
         self.decomp = None
@@ -56,12 +78,16 @@ class Outflow(Effect):
             self.left_local += k
             self.left_mass_local += float(f.mass[:n][gone].sum())
             f.keep_owned(~gone)
+        if self.buffer:
+            zone = (2 * self.x_buffer - self.x_out, self.x_buffer)
+            count, total = self.decomp.sum(list(zone_speeds(f.n_owned, *zone, f.x, f.vx)))
+            self.u_buffer = total * QUANTUM / count if count > 0 else float("nan")
 
     def constrain(self, ctx):
         if not self.buffer:
             return
         f = ctx.fluid
-        hold_buffer(f.n_owned, self.x_buffer, f.x, f.vx, f.vy, f.rho, f.vx0, f.rho_0)
+        hold_buffer(f.n_owned, self.x_buffer, self.u_buffer, f.x, f.vx, f.vy, f.rho, f.vx0, f.rho_0)
 
     def counters(self):
         if self.decomp is None:
