@@ -74,6 +74,9 @@ def _design_parser(sub):
     d.add_argument("--inflow-profile", metavar="REACH_RUN",
                    help="feed a channel scene with the velocity profile of this periodic reach's run "
                         "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
+    d.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
+                   help="add the hydrostatic re-initialisation (literal surface) every S seconds of simulated "
+                        "time to the written scene (default 0: none; docs/channels.md measured 2 s)")
     d.add_argument("--outflow-buffer", type=float, metavar="M",
                    help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
                         "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")
@@ -175,6 +178,8 @@ def design(args):
         return _fail(f"--inflow-depth-ratio must lie in [0.2, 5] (got {args.inflow_depth_ratio})")
     if args.scene_end is not None and not args.scene_end > 0:
         return _fail(f"--scene-end must be > 0 (got {args.scene_end})")
+    if not args.reinit_every >= 0:
+        return _fail(f"--reinit-every must be >= 0 (got {args.reinit_every})")
     if args.outflow_buffer is not None and not args.outflow_buffer >= 0:
         return _fail(f"--outflow-buffer must be >= 0 (got {args.outflow_buffer})")
     d = cal.design(args.discharge, args.manning, args.slope, alpha=args.alpha, dx=args.dx)
@@ -197,7 +202,7 @@ def design(args):
             speeds = row_speeds(z, u, max(1, round(args.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
         text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
                               inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds,
-                              outflow_buffer_m=_outflow_buffer(args, d))
+                              outflow_buffer_m=_outflow_buffer(args, d), reinit_every_s=args.reinit_every)
         path = Path(args.write_scene)
         try:
             load_check = path.with_suffix(path.suffix + ".tmp")

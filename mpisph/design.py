@@ -145,7 +145,7 @@ def scene_text(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
 def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_dx=H_OVER_DX,
                extra_effects=(), sound_speed_factor=10.0, friction_count="particle", kernel="gaussian",
-               bed_model="paper", inflow_ratio=1.0, row_speeds=None, outflow_buffer_m=0.0):
+               bed_model="paper", inflow_ratio=1.0, row_speeds=None, outflow_buffer_m=0.0, reinit_every_s=0.0):
     """(TOML text, one-line description) of the designed scene, without its header.
 
     For experiments on the model (scripts/table1.py): ``extra_effects`` are
@@ -178,6 +178,9 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     if not periodic:
         effects += ["inflow", "outflow"]
     effects += [e for e in extra_effects if e not in effects]
+    if reinit_every_s > 0 and "hydrostatic_reinit" not in effects:
+        effects.append("hydrostatic_reinit")
+    dt = CFL * h_over_dx * dx / ((sound_speed_factor + 1.0) * v_max)       # the Courant step (mpisph.cost)
     x0, x1 = (0.0, length_m) if periodic else (-0.5, length_m + 1.0)
     body = [
         f'name = "{name}"',
@@ -187,6 +190,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning),
         *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m)),
         *_record_lines(name, periodic, length_m, end_s),
+        *(["[hydrostatic_reinit]", f"period_steps = {max(1, round(reinit_every_s / dt))}", "level_weight = 0", ""]
+          if reinit_every_s > 0 else []),
     ]
     return "\n".join(body), info
 

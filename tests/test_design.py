@@ -70,6 +70,21 @@ def test_design_channel_scene_with_inflow(tmp_path):
     assert sc.inflow.depth_m == pytest.approx(round(0.8 * h / 0.1) * 0.1)
     assert sc.physics.max_speed_m_s == pytest.approx(1.3 * 5 / sc.inflow.depth_m, rel=1e-3)
     assert sc.checkpoint.interval_s == pytest.approx(sc.time.end_s / 8, rel=1e-3)
+    from mpisph import design as des
+    assert sc.outflow.buffer_m == pytest.approx(des.OUTFLOW_BUFFER_SUPPORTS * 3 * des.H_OVER_DX * 0.1)
+    r2 = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
+              "--scene-length", 60, "--outflow-buffer", 0.3, "--write-scene", tmp_path / "b.toml"])
+    assert r2.returncode == 0, r2.stderr
+    assert load(tmp_path / "b.toml").outflow.buffer_m == pytest.approx(0.3)
+    assert "hydrostatic_reinit" not in load(tmp_path / "b.toml").effects
+    # --reinit-every S: the re-initialisation at the literal surface every S s of the Courant step
+    r3 = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
+              "--scene-length", 60, "--reinit-every", 2, "--write-scene", tmp_path / "r.toml"])
+    assert r3.returncode == 0, r3.stderr
+    from mpisph.cost import estimate
+    sr = load(tmp_path / "r.toml")
+    assert "hydrostatic_reinit" in sr.effects and sr.hydrostatic_reinit.level_weight == 0
+    assert sr.hydrostatic_reinit.period_steps * estimate(sr)["dt"] == pytest.approx(2.0, rel=1e-3)
     # --dx alone: alpha from E30 at D_a = 0.1 / H
     a = value(r.stdout, "alpha")
     assert a == pytest.approx(max(0.0, cal.alpha_for_similarity(0.1 / cal.normal_depth(5, 0.02, 0.01))), abs=1e-4)
