@@ -103,6 +103,9 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         f"Manning bed    n_in = {d['manning_in']:.4g} (the target's n; mpisph.effects.manning: tau_b = rho g n^2 "
         f"|U| U / H^(1/3) per unit bed length, whatever the band next to the bed holds)"
         + ("  <- the written scene" if model == "manning" else ""),
+        f"  in channels  the one fed channel measured far enough (D_a 0.2) reached its n about 300 H below "
+        f"the inlet ({300 * d['depth']:.0f} m here): read n further down, once it holds over successive "
+        f"windows (scripts/channels.py --trend; docs/channels.md)",
         f"paper's wall   C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
         f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}"
         + ("  <- the written scene (--model paper)" if model == "paper" else ""),

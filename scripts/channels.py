@@ -22,7 +22,8 @@ run, over the last ``--window-s`` seconds of its records (mpisph.channel):
 
 The scene stored in ``profiles.h5`` gives q, dx, the bed model (``manning``:
 the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough;
-``+reinit`` where the hydrostatic re-initialisation ran).
+``+reinit`` where the hydrostatic re-initialisation ran, ``+buffer`` where
+the outlet had its buffer).
 Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
 against D_a by model, with the reaches' n beside them.
 """
@@ -93,7 +94,8 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
         window = f"{window[0]:.1f}-{window[1]:.1f}"
     q, dx = sc["inflow"]["discharge_m2s"], sc["particles"]["dx_m"]
     manning = "manning_friction" in sc["effects"]
-    model = ("manning" if manning else "paper") + ("+reinit" if "hydrostatic_reinit" in sc["effects"] else "")
+    model = (("manning" if manning else "paper") + ("+reinit" if "hydrostatic_reinit" in sc["effects"] else "")
+             + ("+buffer" if sc.get("outflow", {}).get("buffer_m", 0) > 0 else ""))
     depth_target = float(cal.normal_depth(q, n_target, slope))
     return dict(q_m2s=q, dx_m=dx, d_a=dx / depth_target, model=model,
                 coefficient=sc["walls"]["manning_n" if manning else "c_rough"], n_target=n_target,
@@ -136,7 +138,8 @@ def plot(rows, png):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    for model, colour in (("paper", "tab:red"), ("manning", "tab:blue"), ("manning+reinit", "tab:green")):
+    for model, colour in (("paper", "tab:red"), ("manning", "tab:blue"), ("manning+reinit", "tab:green"),
+                          ("manning+buffer", "tab:purple")):
         sel = [r for r in rows if r["model"] == model]
         if not sel:
             continue
