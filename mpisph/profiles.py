@@ -107,11 +107,19 @@ class ProfileRecorder:
                              chunks=(min(self.n_rec, 1024),), dtype="f8", fillvalue=np.nan).attrs["units"] = "N s/m"
 
     def _resume(self, count):
-        """A restart: the records up to the checkpoint's ``count`` stay, later ones are blanked."""
+        """A restart: the records up to the checkpoint's ``count`` stay, later ones are blanked.
+
+        Rank 0 alone (no mpio) also makes the rows this run plans and writes
+        them, so that their chunks exist before any collective write: a file
+        written on one rank has its chunks allocated as they are first
+        written, and under mpio a chunk that one rank alone writes first
+        leaves the ranks disagreeing on the file's size (MPI_File_set_size
+        fails on close)."""
         self.count = count
         if self.decomp.rank == 0:
             with h5py.File(self.path, "a") as h:
                 h.attrs["records"] = self.count
+                self._grow(h, self.planned)
                 for name in self._datasets(h):
                     if h[name].shape[0] > self.count:
                         h[name][self.count:] = np.nan

@@ -311,3 +311,20 @@ def test_sigint_to_mpiexec_stops_every_rank_with_a_checkpoint(tmp_path):
     meta, _, data = checkpoint.read(ck)
     assert meta["ranks"] == 2 and 0 < meta["t"] < 60 and len(data["id"]) == len(np.unique(data["id"]))
     assert f"--restart {out}" in stdout
+
+
+def test_a_one_rank_run_goes_on_longer_on_two_ranks(tmp_path):
+    """A run written on one rank (its profiles.h5 without mpio), restarted on
+    two ranks (mpio) with a later time.end_s: the records go on past the
+    planned ones (this failed on close with MPI_File_set_size, 2026-12-19)."""
+    folder = tmp_path / "one_then_two"
+    r = cli(["run", SCENE, "--out", folder])
+    assert r.returncode == 0, r.stderr
+    longer = tmp_path / "longer.toml"
+    longer.write_text(SCENE.read_text().replace("end_s = 0.6", "end_s = 1.2"))
+    r = mpirun(2, ["-m", "mpisph", "run", longer, "--restart", folder])
+    assert r.returncode == 0, r.stdout + r.stderr
+    with h5py.File(folder / "profiles.h5", "r") as h:
+        n = int(h.attrs["records"])
+        assert n == 25                                   # 0, 0.05, ..., 1.2
+        assert np.all(np.isfinite(h["depth"][:n, 2])) and h["time"][n - 1] == pytest.approx(1.2, abs=1e-3)
