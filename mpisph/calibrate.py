@@ -52,6 +52,17 @@ def jitter(sim, amplitude, seed=0):
     sim.stepper.force_rebuild()
 
 
+def start_from(sim, water):
+    """Replace the simulation's particles by ``water`` (x, y, vx, vy, rho,
+    mass arrays, the same on every rank; ids given in order): each rank keeps
+    what its slab owns, and the next step rebuilds the halo and lists."""
+    water = dict(water, id=np.arange(len(water["x"]), dtype=np.int64))
+    mine = sim.decomp.owns(water["x"])
+    sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
+    sim.n_global = len(water["x"])
+    sim.stepper.force_rebuild()
+
+
 def run_reach(scene_text, folder, comm, log, extensions=3, prepare=None):
     """Run a trial reach and analyse it (rank 0); while it is not yet steady,
     run on by half the planned time, at most ``extensions`` times.

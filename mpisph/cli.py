@@ -86,9 +86,10 @@ def _outflow_buffer(args, d):
     """The outlet buffer of a designed channel (m): --outflow-buffer, or by
     default des.OUTFLOW_BUFFER_SUPPORTS kernel supports (3 h each)."""
     from . import design as des
+    from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
     if args.outflow_buffer is not None:
         return args.outflow_buffer
-    return des.OUTFLOW_BUFFER_SUPPORTS * 3.0 * des.H_OVER_DX * d["dx"]
+    return des.OUTFLOW_BUFFER_SUPPORTS * SUPPORT_OVER_H[KERNELS["gaussian"]] * des.H_OVER_DX * d["dx"]
 
 
 def _calibrate_parser(sub):
@@ -332,7 +333,7 @@ def _run_in(comm, scene, args, folder, ck_path):
         raise
     if comm.rank == 0:
         _report_run_end(comm, scene, sim, folder, last)
-    return (143 if sim.stopped == "signal" else 0) if sim.stopped else 0
+    return 143 if sim.stopped == "signal" else 0
 
 
 def _configure_run(sim, args):

@@ -183,7 +183,6 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     effects += [e for e in extra_effects if e not in effects]
     if reinit_every_s > 0 and "hydrostatic_reinit" not in effects:
         effects.append("hydrostatic_reinit")
-    dt = CFL * h_over_dx * dx / ((sound_speed_factor + 1.0) * v_max)       # the Courant step (mpisph.cost)
     x0, x1 = (0.0, length_m) if periodic else (-0.5, length_m + 1.0)
     body = [
         f'name = "{name}"',
@@ -193,9 +192,11 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning),
         *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m)),
         *_record_lines(name, periodic, length_m, end_s),
-        *(["[hydrostatic_reinit]", f"period_steps = {max(1, round(reinit_every_s / dt))}", "level_weight = 0", ""]
-          if reinit_every_s > 0 else []),
     ]
+    if reinit_every_s > 0:
+        from .scene import from_dict
+        dt = estimate(from_dict(tomllib.loads("\n".join(body)), "<mpisph design>"))["dt"]     # the Courant step
+        body += ["[hydrostatic_reinit]", f"period_steps = {max(1, round(reinit_every_s / dt))}", "level_weight = 0", ""]
     return "\n".join(body), info
 
 

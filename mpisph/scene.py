@@ -137,7 +137,7 @@ class HydrostaticReinitParams:
 @dataclass
 class Outflow:
     x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
-    buffer_m: float = bounded(0.0, 0, note=", 0 meaning none")  # outflow: particles in [x_m - buffer_m, x_m) keep the velocity and density they entered with
+    buffer_m: float = bounded(0.0, 0, note=", 0 meaning none")  # outflow: particles in [x_m - buffer_m, x_m) glide along the bed at the mean speed of the water just upstream, keeping their density
 
 
 @dataclass

@@ -32,7 +32,6 @@ import tomllib
 from pathlib import Path
 
 import h5py
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import table1  # noqa: E402
@@ -46,7 +45,6 @@ def cut(path, x0, length):
         sel = (x >= x0) & (x < x0 + length)
         out = {k: p[k][:][sel] for k in ("x", "y", "vx", "vy", "rho", "mass")}
     out["x"] = out["x"] - x0
-    out["id"] = np.arange(len(out["x"]), dtype=np.int64)
     return out
 
 
@@ -70,7 +68,7 @@ def main(argv=None):
     from decomposition.comm import SlabDecomposition, world
     from mpisph import design, output
     from mpisph.analysis import analyse
-    from mpisph.calibrate import jitter
+    from mpisph.calibrate import jitter, start_from
     from mpisph.scene import from_dict
     from mpisph.simulation import Simulation
     comm = world()
@@ -94,13 +92,9 @@ def main(argv=None):
     sim = Simulation(scene, SlabDecomposition.factory(comm), folder, log=sys.stdout)
     if a.checkpoint == "lattice":
         jitter(sim, a.jitter * a.dx)
-        count = sim.n_global
     else:
-        water = cut(a.checkpoint, a.x0, a.length)
-        mine = sim.decomp.owns(water["x"])
-        sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
-        sim.n_global = count = len(water["x"])
-    sim.stepper.force_rebuild()
+        start_from(sim, cut(a.checkpoint, a.x0, a.length))
+    count = sim.n_global
     t0 = time.perf_counter()
     sim.run(t_end=scene.time.end_s)
     wall = time.perf_counter() - t0

@@ -13,8 +13,6 @@ import tomllib
 from pathlib import Path
 
 import h5py
-import numpy as np
-import pytest
 
 from conftest import ROOT
 
@@ -31,6 +29,7 @@ def reach_n(n_in, end_s):
     from mpisph import calibration as cal
     from mpisph import design as des
     from mpisph.analysis import analyse
+    from mpisph.calibrate import start_from
     from mpisph.scene import from_dict
     from mpisph.simulation import Simulation
     d = cal.design(1.43, N_TARGET, 0.01, alpha=0.01, dx=0.1)
@@ -46,11 +45,7 @@ def reach_n(n_in, end_s):
         try:
             sim = Simulation(scene, SlabDecomposition.factory(world()), tmp, log=None)
             with h5py.File(WATER, "r") as h:
-                water = {k: h["particles"][k][:] for k in ("x", "y", "vx", "vy", "rho", "mass")}
-            water["id"] = np.arange(len(water["x"]), dtype=np.int64)
-            sim.fluid.set_owned(water)
-            sim.n_global = len(water["x"])
-            sim.stepper.force_rebuild()
+                start_from(sim, {k: h["particles"][k][:] for k in ("x", "y", "vx", "vy", "rho", "mass")})
             sim.run(t_end=end_s)
         finally:
             numba.set_num_threads(threads)

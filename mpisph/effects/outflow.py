@@ -7,8 +7,8 @@ that injected = inside + left holds exactly.
 The outflow buffer (``outflow.buffer_m`` > 0, beyond the paper): the
 particles in [x_m - buffer_m, x_m) move together along the bed (vy = 0) at
 one speed, the mean streamwise speed at the start of the step of the water
-just upstream, in [x_m - 2 buffer_m, x_m - buffer_m), and keep their step-start density after every
-Runge-Kutta stage.  They stay the neighbours of the water upstream, which
+just upstream, in [x_m - 2 buffer_m, x_m - buffer_m), and keep their
+step-start density after every Runge-Kutta stage.  They stay the neighbours of the water upstream, which
 then sees a whole kernel with the pressure it had itself, not the free end
 that a dropped particle leaves: the inlet's controlled zone does the same
 upstream (effects.inflow).  Without it the end is a free boundary in the
