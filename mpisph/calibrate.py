@@ -54,9 +54,10 @@ def jitter(sim, amplitude, seed=0):
 
 def start_from(sim, water):
     """Replace the simulation's particles by ``water`` (x, y, vx, vy, rho,
-    mass arrays, the same on every rank; ids given in order): each rank keeps
-    what its slab owns, and the next step rebuilds the halo and lists."""
-    water = dict(water, id=np.arange(len(water["x"]), dtype=np.int64))
+    mass arrays, the same on every rank; ids, if not given, in order): each
+    rank keeps what its slab owns, and the next step rebuilds the halo and lists."""
+    if "id" not in water:
+        water = dict(water, id=np.arange(len(water["x"]), dtype=np.int64))
     mine = sim.decomp.owns(water["x"])
     sim.fluid.set_owned({k: v[mine] for k, v in water.items()})
     sim.n_global = len(water["x"])

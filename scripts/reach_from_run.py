@@ -32,6 +32,7 @@ import tomllib
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import table1  # noqa: E402
@@ -45,6 +46,7 @@ def cut(path, x0, length):
         sel = (x >= x0) & (x < x0 + length)
         out = {k: p[k][:][sel] for k in ("x", "y", "vx", "vy", "rho", "mass")}
     out["x"] = out["x"] - x0
+    out["id"] = np.arange(len(out["x"]), dtype=np.int64)
     return out
 
 
