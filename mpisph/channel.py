@@ -12,6 +12,10 @@ outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
   by E8 with the bed slope (the uniform-flow reading) and with the energy
   grade line's slope (the gradually-varied one), and the largest departure
   of a sub-reach's n from the reach's;
+* :func:`pressure_push` and :func:`momentum_release`: what the density
+  field's pressure gradient and the fall of the momentum flux (a velocity
+  profile flattening downstream) add to the pull of gravity over a reach,
+  as fractions of it: in steady flow the bed takes the pull plus both;
 * :func:`layer_profile` and :func:`row_speeds`: a periodic reach's mean
   velocity in layers of dx above the bed (its last snapshots), and the
   speeds of an inflow's rows taken from it (``inflow.row_speeds_m_s``: a
@@ -48,8 +52,9 @@ def read(path):
             out = {"n": n, "time": h["time"][:n], "x": h["x"][:], "scene": json.loads(h.attrs["scene_json"])}
             for k in ("depth", "velocity", "discharge", "froude"):
                 out[k] = h[k][:n]
-            if "density" in h:                # the depth-mean density (files since 2026-12)
-                out["density"] = h["density"][:n]
+            for k in ("momentum", "density", "beta"):     # density since 2026-12-19, beta since 2026-12-20
+                if k in h:
+                    out[k] = h[k][:n]
     except (OSError, KeyError, ValueError) as exc:
         raise ProfileError(f"{path} is not a readable mpisph profiles file: {exc}") from None
     if n == 0:
@@ -135,6 +140,34 @@ def pressure_push(d, window, x_a, x_b):
     if sel.sum() < 3:
         return None
     slope = np.polyfit(x[sel], c_s ** 2 * (rho[sel] - rho0) * h[sel], 1)[0]
+    return float(-slope / (rho0 * gravity(d) * math.sin(bed_angle(d)) * np.mean(h[sel])))
+
+
+def momentum_release(d, window, x_a, x_b):
+    """The streamwise push of the momentum flux's fall over [x_a, x_b):
+    -dF/dx with F = beta rho q V, the depth integral of rho u^2 (the records'
+    beta x momentum x velocity), as a fraction of the pull of gravity along
+    the bed, rho0 g H sin(theta), both over the reach.
+
+    A velocity profile that flattens downstream (beta falling) hands momentum
+    to the flow, which the bed must take on top of the pull, as it does the
+    push of pressure_push.  The slope of F is a least-squares line through the
+    window's station means.  None if the file has no beta (before 2026-12-20)."""
+    if "beta" not in d or "momentum" not in d:
+        return None
+    t = d["time"]
+    t0, t1 = window_of(d, window)
+    rec = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        h = np.nanmean(d["depth"][rec], 0)
+        flux = np.nanmean(d["beta"][rec] * d["momentum"][rec] * d["velocity"][rec], 0)
+    x = d["x"]
+    sel = (x >= x_a) & (x < x_b) & np.isfinite(h) & np.isfinite(flux)
+    if sel.sum() < 3:
+        return None
+    rho0 = d["scene"]["particles"]["rho0_kg_m3"]
+    slope = np.polyfit(x[sel], flux[sel], 1)[0]
     return float(-slope / (rho0 * gravity(d) * math.sin(bed_angle(d)) * np.mean(h[sel])))
 
 

@@ -11,6 +11,10 @@ Stations every ``profiles.dx_m`` (0.5 m default) between ``x_start_m`` and
 * ``density``   mean density sum(m) / sum(m / rho)                      (kg/m^3)
 * ``surface``   highest particle + dx/2                                 (m, y)
 * ``froude``    velocity / sqrt(|g_y| depth)                            (1)
+* ``beta``      momentum coefficient sum(m) sum(m vx^2) / sum(m vx)^2    (1)
+  (Boussinesq's beta: 1 for a plug; the depth-integrated momentum flux is
+  beta x momentum x velocity.  Files from before 2026-12-20 have none; a
+  restart of one adds it, NaN in the rows written before)
 
 Empty stations hold NaN.  A station's particles may live on two ranks, so the
 per-station sums are reduced over all ranks (an allreduce of a few arrays per
@@ -47,7 +51,8 @@ from .output import _attr, use_mpio
 
 IMPULSES = {"friction_impulse_x_N_s_m": "friction_x", "wall_impulse_x_N_s_m": "lennard_jones_x"}
 FIELDS = {"depth": "m", "velocity": "m/s", "discharge": "m^2/s", "momentum": "kg/(s m)",
-          "density": "kg/m^3", "surface": "m", "froude": "1"}
+          "density": "kg/m^3", "surface": "m", "froude": "1", "beta": "1"}
+N_SUMS = 5                  # per station: sum(m / rho), sum(m), sum(m vx), sum(m vx / rho), sum(m vx^2)
 
 
 class ProfileRecorder:
@@ -92,9 +97,8 @@ class ProfileRecorder:
         t = h.create_dataset("time", shape=(self.n_rec,), maxshape=(None,), chunks=(min(self.n_rec, 1024),),
                              dtype="f8", fillvalue=np.nan)
         t.attrs["units"] = "s"
-        for name, unit in FIELDS.items():
-            h.create_dataset(name, shape=(self.n_rec, len(self.x)), maxshape=(None, len(self.x)),
-                             chunks=(1, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = unit
+        for name in FIELDS:
+            self._field(h, name, self.n_rec)
         for i, xv in enumerate(self.vx_at):
             g = h.create_group(f"vertical/{i}")
             g.attrs["x_m"] = xv
@@ -119,12 +123,24 @@ class ProfileRecorder:
         if self.decomp.rank == 0:
             with h5py.File(self.path, "a") as h:
                 h.attrs["records"] = self.count
+                self._add_missing_fields(h)
                 self._grow(h, self.planned)
                 for name in self._datasets(h):
                     if h[name].shape[0] > self.count:
                         h[name][self.count:] = np.nan
                 self.n_rec = h["time"].shape[0]          # rows in the file; grown as needed
         self.n_rec = self.decomp.bcast(self.n_rec)
+
+    def _add_missing_fields(self, h):
+        """A file written before a field of FIELDS existed gets it, NaN in its rows so far."""
+        for name in FIELDS:
+            if name not in h:
+                self._field(h, name, h["time"].shape[0])
+
+    def _field(self, h, name, rows):
+        """A records x stations dataset of FIELDS, NaN until written, growable along records."""
+        h.create_dataset(name, shape=(rows, len(self.x)), maxshape=(None, len(self.x)),
+                         chunks=(1, len(self.x)), dtype="f8", fillvalue=np.nan).attrs["units"] = FIELDS[name]
 
     def _datasets(self, h):
         return (["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]
@@ -147,7 +163,7 @@ class ProfileRecorder:
         inside = (k >= 0) & (k < ns)
         k, y, vx, rho, m = k[inside], y[inside], vx[inside], rho[inside], m[inside]
         vol = m / rho
-        sums = np.stack([np.bincount(k, w, minlength=ns) for w in (vol, m, m * vx, vol * vx)])
+        sums = np.stack([np.bincount(k, w, minlength=ns) for w in (vol, m, m * vx, vol * vx, m * vx * vx)])
         top = np.full(ns, -np.inf)
         np.maximum.at(top, k, y)
         vert = []
@@ -168,9 +184,9 @@ class ProfileRecorder:
         flat = np.concatenate([sums.ravel()] + [v.ravel() for v in vert])
         flat = d.sum(flat)
         ns = len(self.x)
-        sums = flat[:4 * ns].reshape(4, ns)
+        sums = flat[:N_SUMS * ns].reshape(N_SUMS, ns)
         top = d.max_array(top)
-        vol, m, mvx, volvx = sums
+        vol, m, mvx, volvx, mvv = sums
         with np.errstate(invalid="ignore", divide="ignore"):
             depth = np.where(vol > 0, vol / self.dxb, np.nan)
             vel = np.where(m > 0, mvx / m, np.nan)
@@ -178,9 +194,10 @@ class ProfileRecorder:
                     "momentum": np.where(m > 0, mvx / self.dxb, np.nan),
                     "density": np.where(vol > 0, m / vol, np.nan),
                     "surface": np.where(np.isfinite(top), top + 0.5 * self.dx, np.nan),
-                    "froude": vel / np.sqrt(self.g * depth)}
+                    "froude": vel / np.sqrt(self.g * depth),
+                    "beta": np.where(mvx != 0, m * mvv / (mvx * mvx), np.nan)}
             vrows = []
-            off = 4 * ns
+            off = N_SUMS * ns
             for _ in self.vx_at:
                 mv, mm, mz = flat[off:off + 3 * self.nz].reshape(3, self.nz)
                 off += 3 * self.nz

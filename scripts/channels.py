@@ -18,7 +18,12 @@ run, over the last ``--window-s`` seconds of its records (mpisph.channel):
   departure of a sub-reach's n (``spread_pct``), the change of n between
   the window's halves (``drift_pct``), and the push of the density field's
   pressure gradient as a share of the pull of gravity (``push_pct``,
-  mpisph.channel.pressure_push).
+  mpisph.channel.pressure_push), the push of the momentum flux's fall as a
+  velocity profile flattens downstream (``release_pct``,
+  mpisph.channel.momentum_release; runs recorded since 2026-12-20), and the
+  n the bed's stress gives once both are counted (``n_balance`` = n_channel
+  sqrt(1 + push + release)): it reads the bed's own n where the channel is
+  still developing, so n_channel - n_balance is what development costs.
 
 The scene stored in ``profiles.h5`` gives q, dx, the bed model (``manning``:
 the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough;
@@ -37,11 +42,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import calibration as cal  # noqa: E402
-from mpisph.channel import (ProfileError, bed_angle, gravity, pressure_push, read, reach_n, station_table,  # noqa: E402
-                            uniform_reach)
+from mpisph.channel import (ProfileError, bed_angle, gravity, momentum_release, pressure_push, read,  # noqa: E402
+                            reach_n, station_table, uniform_reach)
 
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
-           "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "run")
+           "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "release_pct",
+           "n_balance", "run")
 
 
 def parse_spec(spec):
@@ -72,7 +78,7 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
         sc = tomllib.loads(Path(scene_path).read_text())
         gx, gy = sc["physics"]["gravity_m_s2"]
         theta, g = math.atan2(gx, -gy), math.hypot(gx, gy)
-        window, halves, push = "see docs", None, None
+        window, halves, push, release = "see docs", None, None, None
     else:
         run = Path(run)
         d = read(run / "profiles.h5")
@@ -91,6 +97,7 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
         halves = [reach_n(station_table(d, w)[0], x_a, x_end, slope, g, theta)["n_e8"]
                   for w in ((window[0], 0.5 * sum(window)), (0.5 * sum(window), window[1]))]
         push = pressure_push(d, window, x_a, x_end)
+        release = momentum_release(d, window, x_a, x_end)
         window = f"{window[0]:.1f}-{window[1]:.1f}"
     q, dx = sc["inflow"]["discharge_m2s"], sc["particles"]["dx_m"]
     manning = "manning_friction" in sc["effects"]
@@ -103,6 +110,9 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
                 window_s=window, reach_m=f"{x_a:.0f}-{x_end:.0f}", spread_pct=100 * r["spread"],
                 n_energy=r["n_energy"], drift_pct=100 * (halves[1] / halves[0] - 1) if halves else math.nan,
                 push_pct=100 * push if push is not None else math.nan,
+                release_pct=100 * release if release is not None else math.nan,
+                n_balance=(r["n_e8"] * math.sqrt(1 + push + release)
+                           if push is not None and release is not None else math.nan),
                 run=str(run))
 
 
@@ -203,7 +213,8 @@ def main(argv=None):
               f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "
               f"{r['depth_target_m']:.4g} ({100 * (r['depth_channel_m'] / r['depth_target_m'] - 1):+.2f} %), "
               f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %, "
-              f"push {r['push_pct']:+.1f} % of the pull")
+              f"push {r['push_pct']:+.1f} % and release {r['release_pct']:+.1f} % of the pull, "
+              f"n_balance {r['n_balance']:.5g}")
     for model in sorted({r["model"] for r in rows if r["model"].startswith("manning")}):
         rel = relation(rows, model)
         if not rel:

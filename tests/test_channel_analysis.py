@@ -140,3 +140,26 @@ def test_pressure_push_is_the_gradient_of_the_depth_integrated_tait_pressure():
     assert abs(pressure_push(d, (0.0, 1.0), 20.0, 140.0)) < 1e-12
     del d["density"]
     assert pressure_push(d, (0.0, 1.0), 20.0, 140.0) is None
+
+
+def test_momentum_release_is_the_fall_of_the_momentum_flux():
+    """beta falling linearly along a uniform depth and speed: the release
+    -dF/dx, F = beta (rho q) V, over the pull rho0 g H sin(theta); a constant
+    beta releases nothing, and a file without beta gives None."""
+    from mpisph.channel import momentum_release
+    theta, h, v = math.atan(S0), 0.5, 2.86
+    x = np.arange(0.0, 150.0, 0.5)
+    dbeta = -2e-4                                    # per m, as in the 300 m M5 (docs/channels.md)
+    beta = 1.08 + dbeta * x
+    scene = dict(particles=dict(rho0_kg_m3=1000.0),
+                 physics=dict(gravity_m_s2=[G * math.sin(theta), -G * math.cos(theta)]))
+    d = dict(time=np.array([0.0, 1.0]), x=x, scene=scene, depth=np.full((2, len(x)), h),
+             velocity=np.full((2, len(x)), v), momentum=np.full((2, len(x)), 1000.0 * h * v),
+             beta=np.tile(beta, (2, 1)))
+    expected = -dbeta * 1000.0 * h * v * v / (1000.0 * G * math.sin(theta) * h)
+    assert momentum_release(d, (0.0, 1.0), 20.0, 140.0) == pytest.approx(expected, rel=1e-9)
+    assert expected == pytest.approx(0.0167, rel=0.01)   # 1.7 % of the pull: about 0.8 % in n
+    d["beta"] = np.full((2, len(x)), 1.03)
+    assert abs(momentum_release(d, (0.0, 1.0), 20.0, 140.0)) < 1e-12
+    del d["beta"]
+    assert momentum_release(d, (0.0, 1.0), 20.0, 140.0) is None

@@ -17,7 +17,7 @@ import pytest
 from conftest import ROOT, mpiexec, mpirun, record_margin
 
 SCENE = ROOT / "tests" / "channel_tiny.toml"
-NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude")
+NAMES = ("depth", "velocity", "discharge", "momentum", "density", "surface", "froude", "beta")
 IMPULSES = ("impulse/friction_x", "impulse/lennard_jones_x")
 
 
@@ -68,6 +68,9 @@ def test_profiles_describe_the_flow(runs):
     near = (p["x"] > 1.0) & (p["x"] < 3.0)
     assert np.nanmean(p["discharge"][-1][near]) == pytest.approx(1.0, rel=0.1)
     assert np.all(p["froude"][-1][near] > 1.0)       # supercritical, as the case says
+    # beta >= 1 at every wet station (Cauchy-Schwarz); the injected plug is only starting to shear near the inlet
+    assert np.all(p["beta"][-1][wet] >= 1.0 - 1e-12)
+    assert np.all(p["beta"][-1][near] < 1.05)
 
 
 def test_killed_run_keeps_its_records(tmp_path):
@@ -136,6 +139,60 @@ def test_station_table_is_the_window_mean_of_the_records(runs, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--window 5 6" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert not bad.exists()
+
+
+def recorder_on(tmp_path, fluid_fields):
+    """A ProfileRecorder of the tiny channel on this process, fed one record of the given particles."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.particles import Fluid
+    from mpisph.profiles import ProfileRecorder
+    from mpisph.scene import load
+    sc = load(SCENE)
+    decomp = SlabDecomposition.factory(world())(sc.domain.x_min_m, 0.5, 30, 0.5, False)
+    rec = ProfileRecorder(tmp_path, sc, decomp, parallel=False)
+    f = Fluid()
+    n = len(fluid_fields["x"])
+    f.set_owned(dict(fluid_fields, vy=np.zeros(n), id=np.arange(n)))
+    rec.record(0.0, f, {})
+    return sc
+
+
+def test_beta_is_the_momentum_coefficient_of_the_particles(tmp_path):
+    """Station 0 (0-0.5 m) holds equal masses at 1 and 3 m/s, station 1 a
+    plug at 2 m/s: beta = mean(u^2) / mean(u)^2 = 5 / 4 and 1; the mass
+    weights count (3 kg at 1 m/s and 1 kg at 3 m/s: beta = 12 / 9)."""
+    x = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 1.1, 1.2])
+    vx = np.array([1.0, 3.0, 1.0, 3.0, 2.0, 2.0, 2.0, 1.0, 3.0])
+    mass = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 3.0, 1.0])
+    recorder_on(tmp_path, dict(x=x, y=np.full(len(x), 0.05), vx=vx, rho=np.full(len(x), 1000.0), mass=mass))
+    with h5py.File(tmp_path / "profiles.h5", "r") as h:
+        beta, units = h["beta"][0], h["beta"].attrs["units"]
+    assert units == "1"
+    assert beta[0] == pytest.approx(1.25, rel=1e-12) and beta[1] == pytest.approx(1.0, rel=1e-12)
+    assert beta[2] == pytest.approx(12 / 9, rel=1e-12) and np.all(np.isnan(beta[3:]))
+
+
+def test_a_restart_adds_beta_to_a_file_written_without_it(tmp_path):
+    """A profiles.h5 from before beta existed: the restart's recorder adds the
+    dataset, NaN in the rows written before, and records it from then on."""
+    from decomposition.comm import SlabDecomposition, world
+    from mpisph.profiles import ProfileRecorder
+    from mpisph.scene import load
+    sc = recorder_on(tmp_path, dict(x=np.array([0.1, 0.2]), y=np.full(2, 0.05), vx=np.array([1.0, 3.0]),
+                                    rho=np.full(2, 1000.0), mass=np.ones(2)))
+    with h5py.File(tmp_path / "profiles.h5", "a") as h:
+        del h["beta"]
+    decomp = SlabDecomposition.factory(world())(sc.domain.x_min_m, 0.5, 30, 0.5, False)
+    rec = ProfileRecorder(tmp_path, sc, decomp, parallel=False, resume=1)
+    from mpisph.particles import Fluid
+    f = Fluid()
+    f.set_owned(dict(x=np.array([0.1, 0.2]), y=np.full(2, 0.05), vx=np.array([1.0, 3.0]), vy=np.zeros(2),
+                     rho=np.full(2, 1000.0), mass=np.ones(2), id=np.arange(2)))
+    rec.record(0.25, f, {})
+    with h5py.File(tmp_path / "profiles.h5", "r") as h:
+        assert int(h.attrs["records"]) == 2
+        assert np.isnan(h["beta"][0, 0]) and h["beta"][1, 0] == pytest.approx(1.25, rel=1e-12)
+        assert h["depth"][0, 0] == pytest.approx(h["depth"][1, 0], rel=1e-12)
 
 
 def test_wall_impulses_close_the_momentum_budget(tmp_path):
