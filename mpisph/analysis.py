@@ -26,6 +26,7 @@ import h5py
 import numpy as np
 
 from . import calibration as cal
+from .scene import sound_speed_of
 
 
 class AnalysisError(Exception):
@@ -217,7 +218,7 @@ def viscous_regime(sc, z, nu_measured, H):
     side); above 1, particle disorder carries the rest."""
     ph, pa = sc.get("physics", {}), sc.get("particles", {})
     try:
-        c_s = ph["sound_speed_factor"] * ph["max_speed_m_s"]
+        c_s = sound_speed_of(sc)
         nu_art = ph["alpha"] * c_s * pa["h_over_dx"] * pa["dx_m"] / 16.0
     except KeyError:
         return dict(nu_artificial=math.nan, nu_ratio=math.nan)

@@ -35,6 +35,8 @@ import warnings
 import h5py
 import numpy as np
 
+from .scene import sound_speed_of
+
 COLUMNS = ("x_m", "bed_m", "wse_m", "wse_sd_m", "egl_m", "egl_sd_m", "depth_m", "depth_sd_m",
            "velocity_m_s", "velocity_sd_m_s", "q_m2_s", "q_sd_m2_s", "froude", "froude_sd", "records")
 SUB_REACH_M = 10.0          # sub-reach length of the uniformity test and the spread
@@ -130,7 +132,7 @@ def pressure_push(d, window, x_a, x_b):
     rec = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
     sc = d["scene"]
     rho0 = sc["particles"]["rho0_kg_m3"]
-    c_s = sc["physics"]["sound_speed_factor"] * sc["physics"]["max_speed_m_s"]
+    c_s = sound_speed_of(sc)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         h = np.nanmean(d["depth"][rec], 0)

@@ -29,6 +29,14 @@ class SceneError(Exception):
 H_OVER_DX_RANGE = (0.8, 2.5)
 
 
+def sound_speed_of(data):
+    """c_s of a scene kept as a dict (the ``scene_json`` of mpisph's files):
+    the rule of Scene.c_s, sound_speed_factor x max_speed_m_s; KeyError if
+    the dict lacks either."""
+    ph = data["physics"]
+    return ph["sound_speed_factor"] * ph["max_speed_m_s"]
+
+
 def bounded(default, lo=None, hi=None, *, open_lo=False, open_hi=False, note=""):
     """A key whose value must lie in [lo, hi] (None: unbounded on that side;
     open_lo / open_hi exclude the end), checked by validate's one loop

@@ -48,6 +48,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import reference as ref  # noqa: E402
+from mpisph.scene import sound_speed_of  # noqa: E402
 from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
 
 
@@ -109,7 +110,7 @@ def experiment(folder):
                q=float(folder.name.split("_")[-1]),
                c_s_default=10.0 * scene["physics"]["max_speed_m_s"],
                effects="+".join(e for e in scene["effects"] if e in ("density_filter", "hydrostatic_reinit")) or "-",
-               c_s=scene["physics"]["sound_speed_factor"] * scene["physics"]["max_speed_m_s"],
+               c_s=sound_speed_of(scene),
                h_over_dx=scene["particles"]["h_over_dx"], count=scene["walls"].get("friction_count", "particle"),
                H=H, V=res["velocity"], n=res["manning_n"], u_star=us,
                a_station=(res["profile"] or {}).get("a_over_u_star", math.nan))
