@@ -5,7 +5,8 @@ outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
 
 * :func:`station_table`: per station, the time mean and spread over a window
   of depth, velocity, discharge, Froude number, bed and water-surface
-  elevation and the energy grade line (the columns of ``COLUMNS``);
+  elevation, the energy grade line and the momentum coefficient beta (NaN
+  in files from before it was recorded; the columns of ``COLUMNS``);
 * :func:`uniform_reach`: the longest reach ending at a given station whose
   10 m sub-reaches all hold the reach's mean depth within a tolerance;
 * :func:`reach_n`: over a reach, the depth, velocity and discharge, Manning n
@@ -38,7 +39,7 @@ import numpy as np
 from .scene import sound_speed_of
 
 COLUMNS = ("x_m", "bed_m", "wse_m", "wse_sd_m", "egl_m", "egl_sd_m", "depth_m", "depth_sd_m",
-           "velocity_m_s", "velocity_sd_m_s", "q_m2_s", "q_sd_m2_s", "froude", "froude_sd", "records")
+           "velocity_m_s", "velocity_sd_m_s", "q_m2_s", "q_sd_m2_s", "froude", "froude_sd", "beta", "records")
 SUB_REACH_M = 10.0          # sub-reach length of the uniformity test and the spread
 
 
@@ -107,12 +108,13 @@ def station_table(d, window=None):
         m = {k: np.nanmean(a, 0)[wet] for k, a in (("h", h), ("v", v), ("q", q), ("fr", fr))}
         s = {k: np.nanstd(a, 0)[wet] for k, a in (("h", h), ("v", v), ("q", q), ("fr", fr))}
         egl_sd = np.nanstd(h / math.cos(theta) + v * v / (2 * g), 0)[wet]
+        beta = np.nanmean(d["beta"][rec], 0)[wet] if "beta" in d else np.full(int(wet.sum()), np.nan)
     x = d["x"][wet]
     bed, wse = bed_and_surface(d, x, m["h"])
     tab = dict(x_m=x, bed_m=bed, wse_m=wse, wse_sd_m=s["h"] / math.cos(theta),
                egl_m=wse + m["v"] ** 2 / (2 * g), egl_sd_m=egl_sd, depth_m=m["h"], depth_sd_m=s["h"],
                velocity_m_s=m["v"], velocity_sd_m_s=s["v"], q_m2_s=m["q"], q_sd_m2_s=s["q"],
-               froude=m["fr"], froude_sd=s["fr"], records=np.isfinite(h).sum(0)[wet])
+               froude=m["fr"], froude_sd=s["fr"], beta=beta, records=np.isfinite(h).sum(0)[wet])
     return tab, (t0, t1), int(rec.sum())
 
 

@@ -14,14 +14,17 @@ standard deviation (the "spread", drawn as a band) of
 * bed elevation z_b = -x sin(theta), the datum the bed at x = 0 (x is the
   distance along the bed, theta the bed angle from the scene's gravity);
   water-surface elevation WSE = z_b + h / cos(theta); energy grade line
-  EGL = WSE + V^2 / (2 g).  Their spreads are those of h and V.
+  EGL = WSE + V^2 / (2 g).  Their spreads are those of h and V;
+* the momentum coefficient beta (profiles.h5 since 2026-12-20): it falls
+  downstream while a fed channel's velocity profile is still developing.
 
 The figure has four panels sharing x: elevations (bed, WSE with its band,
 EGL; with --times, the instantaneous WSE of those records), the depth with
 its band (with --target-depth, the target's normal depth; with --target-n,
 the depth of 1D gradually varied flow with that Manning n from the first
 wet station's depth, what a fed channel should follow), the velocity with
-its band and q on a second axis, and Fr with its band and Fr = 1.
+its band and q on a second axis, and Fr with its band and Fr = 1 (and
+beta on a second axis where the file has it).
 ``--csv`` writes the station table.  Stations dry throughout the window are
 left out of the table and blank in the figure.
 """
@@ -89,6 +92,11 @@ def plot(d, tab, window, nrec, png, times=(), target_depth=None, target_n=None):
     a3.plot(x, full["froude"], color="tab:purple")
     a3.axhline(1.0, color="0.4", lw=0.8, ls="--")
     a3.set_ylabel("Froude number")
+    if np.isfinite(full["beta"]).any():              # files since 2026-12-20
+        b3 = a3.twinx()
+        b3.plot(x, full["beta"], color="tab:brown", lw=0.9, label="momentum coefficient β")
+        b3.set_ylabel("β")
+        b3.legend(fontsize=8, loc="lower right")
     a3.set_xlabel("x along the bed (m)")
     fig.suptitle(f"{d['scene'].get('name', '')}: mean over t = {window[0]:.4g} .. {window[1]:.4g} s ({nrec} records), "
                  f"bands ± 1 std in time\ndepth = liquid area per unit length, Σ m/ρ / Δx, normal to the bed; "

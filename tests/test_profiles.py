@@ -127,6 +127,7 @@ def test_station_table_is_the_window_mean_of_the_records(runs, tmp_path):
                         ("froude", "froude")):
             assert np.allclose(col[k], np.nanmean(p[name][rec], 0)[wet], rtol=1e-5, atol=1e-6), k
             assert np.allclose(col[sd[k]], np.nanstd(p[name][rec], 0)[wet], rtol=1e-5, atol=1e-6), k
+        assert np.allclose(col["beta"], np.nanmean(p["beta"][rec], 0)[wet], rtol=1e-5, atol=1e-6)
     theta = math.atan(0.01)
     assert np.allclose(col["bed_m"], -col["x_m"] * math.sin(theta), rtol=1e-5, atol=1e-6)
     assert np.allclose(col["wse_m"] - col["bed_m"], col["depth_m"] / math.cos(theta), atol=2e-6)
