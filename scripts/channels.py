@@ -11,8 +11,11 @@ periodic reach at the same coefficient and the target's normal depth gave
 (``mpisph calibrate``'s first iteration, or scripts/table1.py).  For each
 run, over the last ``--window-s`` seconds of its records (mpisph.channel):
 
-* the uniform reach: the longest reach ending 10 m above the outlet whose
-  10 m sub-reaches all hold its mean depth within ``--tol``;
+* the uniform reach: the longest reach ending ``--outlet-clearance`` (30 m)
+  above the outlet whose 10 m sub-reaches all hold its mean depth within
+  ``--tol``.  The outlet's free end pushes the water over its last 20-30 m
+  (the density field's push in 10 m bins: docs/channels.md, 2026-12-20);
+  until 2026-12-19 the reach ended 10 m above it;
 * over it: the depth, the Manning n by E8 with the bed slope
   (``n_channel``) and by the energy line's slope (``n_energy``), the largest
   departure of a sub-reach's n (``spread_pct``), the change of n between
@@ -45,6 +48,7 @@ from mpisph import calibration as cal  # noqa: E402
 from mpisph.channel import (ProfileError, bed_angle, gravity, momentum_release, pressure_push, read,  # noqa: E402
                             reach_n, station_table, uniform_reach)
 
+OUTLET_CLEARANCE_M = 30.0      # the outlet's push reaches 20-30 m upstream (docs/channels.md, 2026-12-20)
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
            "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "release_pct",
            "n_balance", "run")
@@ -67,7 +71,7 @@ def stations_csv(path):
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def analyse_run(run, n_target, n_reach, window_s, tol):
+def analyse_run(run, n_target, n_reach, window_s, tol, clearance=OUTLET_CLEARANCE_M):
     """One row of the table (a dict keyed by COLUMNS).  ``run`` is a run
     folder, or ``STATIONS.csv=SCENE.toml``: an earlier run's station table
     (its window in the CSV's name's docs) with the scene it ran."""
@@ -88,7 +92,7 @@ def analyse_run(run, n_target, n_reach, window_s, tol):
         window = (t1 - window_s, t1)
         tab, _, _ = station_table(d, window)
     slope = math.tan(theta)
-    x_end = sc["outflow"]["x_m"] - 10.0
+    x_end = sc["outflow"]["x_m"] - clearance
     x_a = uniform_reach(tab, x_end, tol)
     if x_a is None:
         raise ProfileError(f"{run}: no uniform reach ends at {x_end:g} m (tolerance {tol:g})")
@@ -192,6 +196,8 @@ def main(argv=None):
     ap.add_argument("runs", nargs="+", help="RUN:N_TARGET[:N_REACH]")
     ap.add_argument("--window-s", type=float, default=20.0, help="the last this many seconds of records (default 20)")
     ap.add_argument("--tol", type=float, default=0.02, help="uniformity of the reach's 10 m depths (default 0.02)")
+    ap.add_argument("--outlet-clearance", type=float, default=OUTLET_CLEARANCE_M, metavar="M",
+                    help=f"the uniform reach ends this far above the outlet (default {OUTLET_CLEARANCE_M:g} m)")
     ap.add_argument("--csv"), ap.add_argument("--png")
     ap.add_argument("--trend", nargs=2, type=float, metavar=("X_A", "X_B"),
                     help="also print n over [X_A, X_B) m in each of the last eight 10 s windows (is it steady?)")
@@ -200,7 +206,7 @@ def main(argv=None):
     for spec in a.runs:
         run, n_target, n_reach = parse_spec(spec)
         try:
-            r = analyse_run(run, n_target, n_reach, a.window_s, a.tol)
+            r = analyse_run(run, n_target, n_reach, a.window_s, a.tol, a.outlet_clearance)
         except ProfileError as exc:
             sys.stderr.write(f"channels.py: error: {exc}\n")
             return 2
