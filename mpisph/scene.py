@@ -16,14 +16,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
-class SceneError(Exception):
-    """A scene file that cannot be used: names the file, the key and what is allowed."""
-
-    def __init__(self, path, key, message):
-        self.path, self.key, self.message = str(path), key, message
-        where = f"{self.path}: key '{key}'" if key else self.path
-        super().__init__(f"{where}: {message}")
+from .effects import EFFECTS, sections as effect_sections
+from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401  (re-exported)
 
 
 H_OVER_DX_RANGE = (0.8, 2.5)
@@ -35,34 +29,6 @@ def sound_speed_of(data):
     the dict lacks either."""
     ph = data["physics"]
     return ph["sound_speed_factor"] * ph["max_speed_m_s"]
-
-
-def bounded(default, lo=None, hi=None, *, open_lo=False, open_hi=False, note=""):
-    """A key whose value must lie in [lo, hi] (None: unbounded on that side;
-    open_lo / open_hi exclude the end), checked by validate's one loop
-    (check_bounds); ``note`` is added to the message."""
-    return field(default=default, metadata={"bounds": (lo, hi, open_lo, open_hi, note)})
-
-
-def check_bounds(obj, path, section):
-    """Refuse the first key of the dataclass ``obj`` (the TOML [section])
-    outside its declared bounds; NaN is outside every bound."""
-    for f in dataclasses.fields(obj):
-        if "bounds" not in f.metadata:
-            continue
-        lo, hi, open_lo, open_hi, note = f.metadata["bounds"]
-        v = getattr(obj, f.name)
-        ok_lo = lo is None or (v > lo if open_lo else v >= lo)
-        ok_hi = hi is None or (v < hi if open_hi else v <= hi)
-        if ok_lo and ok_hi:
-            continue
-        if hi is None:
-            rule = f"must be {'>' if open_lo else '>='} {lo:g}"
-        elif lo is None:
-            rule = f"must be {'<' if open_hi else '<='} {hi:g}"
-        else:
-            rule = f"must lie in {'(' if open_lo else '['}{lo:g}, {hi:g}{')' if open_hi else ']'}"
-        raise SceneError(path, f"{section}.{f.name}", f"{rule}{note} (got {v})")
 
 
 @dataclass
@@ -109,14 +75,6 @@ class Walls:
     manning_n: float = bounded(0.0, 0)  # manning_friction: the bed's Manning n (s m^-1/3): tau_b = rho g n^2 |U| U / H^(1/3)
 
 
-@dataclass
-class Inflow:
-    discharge_m2s: float = bounded(1.0, 0, open_lo=True)  # inflow: unit discharge q (m^2/s per metre of width)
-    depth_m: float = bounded(0.5, 0, open_lo=True)  # inflow: depth of the injected layers (rounded to whole dx)
-    x_m: float = 0.0                # inflow: x of the inlet (new layers start here)
-    bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
-    controlled_zone_dx: float = bounded(10.0, 0)  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
-    row_speeds_m_s: list = field(default_factory=list)  # inflow: a velocity profile, one speed per row from the bed up, scaled to carry the discharge ([]: uniform)
 
 
 @dataclass
@@ -129,23 +87,10 @@ class Profiles:
     vertical_x_m: list = field(default_factory=list)  # stations with vertical velocity profiles
 
 
-@dataclass
-class DensityFilterParams:
-    k_std: float = bounded(2.0, 0, open_lo=True)  # density_filter: reset densities outside cell mean +- k_std * std
-    period_steps: int = bounded(20, 1)  # density_filter: run every this many steps
 
 
-@dataclass
-class HydrostaticReinitParams:
-    period_steps: int = bounded(200, 1)  # hydrostatic_reinit: run every this many steps
-    gap_over_dx: float = bounded(2.0, 0, open_lo=True)  # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
-    level_weight: float = bounded(0.1, 0, 1, note=", 0 meaning the literal surface")  # hydrostatic_reinit: eta = top + dx/2 + delta, delta averaged with this weight per reset (0: literal, drifts)
 
 
-@dataclass
-class Outflow:
-    x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
-    buffer_m: float = bounded(0.0, 0, note=", 0 meaning none")  # outflow: particles in [x_m - buffer_m, x_m) glide along the bed at the mean speed of the water just upstream, keeping their density
 
 
 @dataclass
@@ -208,7 +153,8 @@ class Guard:
 
 
 @dataclass
-class Scene:
+class SceneCore:
+    """The sections every scene has; Scene adds one per effect that owns a section."""
     name: str = "scene"             # a short name, stored in the output
     description: str = ""           # free text
     effects: list = field(default_factory=list)  # the effects this scene computes; nothing else runs
@@ -220,11 +166,7 @@ class Scene:
     probes: list = field(default_factory=list)    # [[probes]]: points sampled for p, vx, vy (Probe)
     gauges: list = field(default_factory=list)    # [[gauges]]: free-surface elevation above an x (Gauge)
     time: Time = field(default_factory=Time)
-    inflow: Inflow = field(default_factory=Inflow)
-    outflow: Outflow = field(default_factory=Outflow)
     profiles: Profiles = field(default_factory=Profiles)
-    density_filter: DensityFilterParams = field(default_factory=DensityFilterParams)
-    hydrostatic_reinit: HydrostaticReinitParams = field(default_factory=HydrostaticReinitParams)
     checkpoint: Checkpoint = field(default_factory=Checkpoint)
     guard: Guard = field(default_factory=Guard)
     output: Output = field(default_factory=Output)
@@ -270,11 +212,15 @@ class Scene:
         return json.dumps(d, sort_keys=True)
 
 
-SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics,
-            "walls": Walls, "time": Time, "output": Output, "inflow": Inflow, "outflow": Outflow,
-            "profiles": Profiles, "density_filter": DensityFilterParams,
-            "hydrostatic_reinit": HydrostaticReinitParams, "checkpoint": Checkpoint,
-            "guard": Guard}
+CORE_SECTIONS = {"domain": Domain, "particles": Particles, "physics": Physics, "walls": Walls, "time": Time,
+                 "output": Output, "profiles": Profiles, "checkpoint": Checkpoint, "guard": Guard}
+# the sections of effects (effects.registry): [inflow], [outflow], [density_filter], ... -> (dataclass, effect)
+EFFECT_SECTIONS = effect_sections()
+SECTIONS = {**CORE_SECTIONS, **{k: cls for k, (cls, _) in EFFECT_SECTIONS.items()}}
+# a Scene: the core sections and one field per effect section, its default the section's defaults
+Scene = dataclasses.make_dataclass(
+    "Scene", [(k, cls, field(default_factory=cls)) for k, (cls, _) in EFFECT_SECTIONS.items()],
+    bases=(SceneCore,), namespace={"__module__": __name__})
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
@@ -323,12 +269,6 @@ def _section(path, name, cls, table):
         setattr(obj, key, _typed(path, f"{name}.{key}", value, getattr(obj, key)))
     return obj
 
-
-def _number_list(path, key, value, length):
-    if (not isinstance(value, list) or len(value) != length
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
-        raise SceneError(path, key, f"must be a list of {length} finite numbers (got {value!r})")
-    return [float(v) for v in value]
 
 
 def with_settings(text, settings, who="mpisph"):
@@ -392,21 +332,22 @@ def validate(scene: Scene, path):
     effects, every key's declared bounds, then the checks across keys."""
     effects = scene.effects
     _validate_effects(effects, path)
-    # every key's declared bounds (bounded); [inflow] only where the scene feeds one
-    for section in SECTIONS:
-        if section != "inflow" or "inflow" in effects:
+    # every key's declared bounds (bounded); an effect's section only where the scene names the effect
+    for section in CORE_SECTIONS:
+        check_bounds(getattr(scene, section), path, section)
+    for section, (_, effect) in EFFECT_SECTIONS.items():
+        if effect in effects:
             check_bounds(getattr(scene, section), path, section)
     _validate_walls(scene, path)
     _validate_domain(scene, path)
     _validate_bed(scene, path)
-    if "inflow" in effects:
-        _validate_inflow(scene, path)
+    for e in effects:
+        EFFECTS[e].check(scene, path)       # each effect's checks across keys (effects.base.Effect.check)
     _validate_time_and_output(scene, path)
 
 
 def _validate_effects(effects, path):
     """Known effects, each once, each with the effects it requires."""
-    from .effects import EFFECTS
     if not effects:
         raise SceneError(path, "effects", f"must list at least one effect; known: {', '.join(EFFECTS)}")
     for e in effects:
@@ -431,7 +372,7 @@ def _validate_walls(scene, path):
     if not w.p1 > w.p2 > 0:
         raise SceneError(path, "walls.p1", f"need p1 > p2 > 0 (got p1 = {w.p1}, p2 = {w.p2})")
     for i, s in enumerate(w.segments):
-        seg = _number_list(path, f"walls.segments[{i}]", s, 4)
+        seg = number_list(path, f"walls.segments[{i}]", s, 4)
         if seg[0] == seg[2] and seg[1] == seg[3]:
             raise SceneError(path, f"walls.segments[{i}]", "has zero length")
         w.segments[i] = seg
@@ -451,7 +392,7 @@ def _validate_domain(scene, path):
         raise SceneError(path, "domain.x_max_m", f"must be > domain.x_min_m (got {d.x_max_m} <= {d.x_min_m})")
     if not d.y_max_m > d.y_min_m:
         raise SceneError(path, "domain.y_max_m", f"must be > domain.y_min_m (got {d.y_max_m} <= {d.y_min_m})")
-    ph.gravity_m_s2 = _number_list(path, "physics.gravity_m_s2", ph.gravity_m_s2, 2)
+    ph.gravity_m_s2 = number_list(path, "physics.gravity_m_s2", ph.gravity_m_s2, 2)
     n_est = sum(max(0.0, b.x_max_m - b.x_min_m) * max(0.0, b.y_max_m - b.y_min_m) for b in scene.fluid) / p.dx_m ** 2
     if n_est > 1e9:
         raise SceneError(path, "particles.dx_m", f"dx = {p.dx_m} m gives about {n_est:.3g} fluid particles "
@@ -465,43 +406,6 @@ def _validate_domain(scene, path):
             raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
 
 
-def _validate_inflow(scene, path):
-    """The inlet's depth and profile, its place, and the speed it needs against physics.max_speed_m_s."""
-    p, d, c = scene.particles, scene.domain, scene.inflow
-    if c.depth_m < 0.5 * p.dx_m:
-        raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
-    rows = max(1, int(round(c.depth_m / p.dx_m)))
-    if c.row_speeds_m_s:
-        speeds = _number_list(path, "inflow.row_speeds_m_s", c.row_speeds_m_s, rows)
-        if not all(v > 0 for v in speeds):
-            raise SceneError(path, "inflow.row_speeds_m_s", f"every speed must be > 0 (got {c.row_speeds_m_s})")
-        c.row_speeds_m_s = speeds
-    if not d.x_min_m <= c.x_m < d.x_max_m:
-        raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
-    if d.periodic_x:
-        raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
-    # what the inlet can deliver: rows of round(depth/dx) particles carrying q
-    layers = rows
-    shape = c.row_speeds_m_s or [1.0]
-    u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
-    if u > scene.physics.max_speed_m_s:
-        raise SceneError(path, "inflow.discharge_m2s",
-                         f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
-                         f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
-                         f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
-                         f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
-                         f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
-    full = (min(scene.outflow.x_m, d.x_max_m) - c.x_m) * c.depth_m / p.dx_m ** 2
-    if not full <= 1e9:
-        raise SceneError(path, "inflow.depth_m", f"the channel full at the inflow depth holds {full:.3g} particles "
-                                                 f"(more than 1e9): shorten the channel or coarsen particles.dx_m")
-    if "outflow" in scene.effects and not scene.outflow.x_m > c.x_m:
-        raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
-    if "outflow" in scene.effects and not scene.outflow.x_m - scene.outflow.buffer_m > c.x_m:
-        raise SceneError(path, "outflow.buffer_m", f"the buffer [outflow.x_m - buffer_m, outflow.x_m) must lie "
-                                                   f"downstream of inflow.x_m = {c.x_m} (got buffer_m = "
-                                                   f"{scene.outflow.buffer_m} with x_m = {scene.outflow.x_m})")
-
 
 def _validate_time_and_output(scene, path):
     """The profile stations, the time-step floor against the Courant step, the samplers and the output."""
@@ -512,7 +416,7 @@ def _validate_time_and_output(scene, path):
             raise SceneError(path, "profiles.dx_m", f"must be > 0 (got {pr.dx_m})")
         if not pr.x_end_m > pr.x_start_m:
             raise SceneError(path, "profiles.x_end_m", f"must be > profiles.x_start_m (got {pr.x_end_m})")
-        pr.vertical_x_m = [float(v) for v in _number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
+        pr.vertical_x_m = [float(v) for v in number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
                                                           len(pr.vertical_x_m))]
     if not 0 < t.dt_min_s < t.dt_max_s:
         raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")

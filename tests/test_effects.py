@@ -73,10 +73,28 @@ def test_halo_fields_are_the_union_of_what_effects_read():
     assert set(sim.stepper.halo_fields) == {"x", "y", "vx", "vy", "rho", "mass"}
 
 
-def test_registry_declares_reads_and_writes():
+def test_registry_names_every_effect_once_with_its_reads_and_section():
+    """Every effect module registered its class under its name (effects.registry);
+    what it reads from neighbours is a halo field; an effect's section is a
+    field of Scene with its dataclass as default, and a second effect of the
+    same name is refused."""
+    import dataclasses
+    from mpisph import scene as scn
+    from mpisph.effects.registry import register
+    assert {"pressure", "inflow", "outflow", "density_filter", "manning_friction"} <= set(effects.EFFECTS)
     for name, cls in effects.EFFECTS.items():
-        assert cls.name == name and cls.writes
+        assert cls.name == name
         assert set(cls.reads) <= {"x", "y", "vx", "vy", "rho", "mass"}
+    fields = {f.name for f in dataclasses.fields(scn.Scene)}
+    for section, (params, name) in scn.EFFECT_SECTIONS.items():
+        assert effects.EFFECTS[name].Params is params and section in fields
+        assert isinstance(getattr(scn.Scene(), section), params)
+
+    class Impostor(effects.Effect):
+        name = "gravity"
+    with pytest.raises(ValueError, match="two effects are named 'gravity'"):
+        register(Impostor)
+    assert effects.EFFECTS["gravity"] is not Impostor
 
 
 @pytest.mark.parametrize("height", [0.02, 0.05, 0.09])

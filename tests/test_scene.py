@@ -59,8 +59,8 @@ BAD = [
     ("gravity", {"physics.gravity_m_s2": [0.0]}, "physics.gravity_m_s2", "list of 2"),
     ("friction_count", {"walls.friction_count": "wall"}, "walls.friction_count", "allowed: particle, pair"),
     ("start_gap", {"walls.start_gap_over_r0": 1.5}, "walls.start_gap_over_r0", "must lie in [0, 1]"),
-    ("level_weight", {"hydrostatic_reinit.level_weight": -0.1}, "hydrostatic_reinit.level_weight",
-     "must lie in [0, 1]"),
+    ("level_weight", {"hydrostatic_reinit.level_weight": -0.1, "effects": BASE["effects"] + ["hydrostatic_reinit"]},
+     "hydrostatic_reinit.level_weight", "must lie in [0, 1]"),
 ]
 
 
@@ -111,9 +111,16 @@ def test_version_and_check():
     assert "fluid particles  1250" in r.stdout and "sound speed      44.3 m/s" in r.stdout
 
 
+def _every_section_checked():
+    """channel_small with every effect that owns a section named, so that each section's bounds are checked."""
+    base = scn.load(CASES / "channel_small.toml")
+    base.effects += [e for _, e in scn.EFFECT_SECTIONS.values() if e not in base.effects]
+    return base
+
+
 def _bounded_keys():
     import dataclasses
-    base = scn.load(CASES / "channel_small.toml")
+    base = _every_section_checked()
     for section in scn.SECTIONS:
         for f in dataclasses.fields(getattr(base, section)):
             if "bounds" in f.metadata:
@@ -126,7 +133,7 @@ def test_every_declared_bound_is_enforced(section, key, bounds):
     them and at NaN, with a message naming the key; at its bound it passes
     (a closed end) or is refused (an open one)."""
     lo, hi, open_lo, open_hi, _ = bounds
-    base = scn.load(CASES / "channel_small.toml")           # has [inflow], so every section is checked
+    base = _every_section_checked()
     scn.validate(base, "ok.toml")
     for bad in [v for v in (lo - 1 if lo is not None else None, hi + 1 if hi is not None else None,
                             float("nan")) if v is not None]:
@@ -146,6 +153,20 @@ def test_every_declared_bound_is_enforced(section, key, bounds):
             assert err.value.key == f"{section}.{key}"
         else:
             scn.validate(sc, "edge.toml")
+
+
+def test_an_effect_section_is_checked_only_where_the_scene_names_the_effect():
+    """[density_filter] belongs to the density filter (effects.registry): a
+    bad key there is refused in a scene that runs the filter, and a scene
+    that does not is not held up by it."""
+    base = scn.load(CASES / "channel_small.toml")
+    assert "density_filter" not in base.effects and scn.EFFECT_SECTIONS["density_filter"][1] == "density_filter"
+    base.density_filter.k_std = -1.0
+    scn.validate(base, "without.toml")
+    base.effects.append("density_filter")
+    with pytest.raises(scn.SceneError) as err:
+        scn.validate(base, "with.toml")
+    assert err.value.key == "density_filter.k_std"
 
 
 def test_an_outflow_buffer_over_the_inlet_is_refused(tmp_path):

@@ -1,36 +1,35 @@
 """Physical effects: one small module each; a scene names the ones it uses.
 
-Each effect class declares
+Each effect class is registered with ``@register`` (effects.registry) and declares
 
+* ``name``: what a scene lists in ``effects = [...]``;
+* ``Params`` (optional): the dataclass of its own TOML section, with its
+  keys' bounds (mpisph.params.bounded), and ``check(scene, path)``, its
+  checks across keys;
+* ``requires``: the effects it needs beside it, with why;
 * ``reads``: the fluid fields it reads from *neighbouring* particles; the
   halo exchange moves the union of the active effects' ``reads`` and nothing
   else;
 * ``reads_walls``: whether it needs wall particles near a slab face;
 * ``radius(scene)``: how far it reaches (the halo width is the largest);
-* ``writes``: the arrays it adds to.
 
-and implements some of the hooks that the integrator calls:
-``rates(ctx)`` at every Runge-Kutta stage, ``dt_limit(ctx)`` after the first
-stage of a step.  The step never branches on an effect's name: it loops over
+and implements some of the hooks that the integrator calls (effects.base:
+``HOOKS``).  The step never branches on an effect's name: it loops over
 the hooks the scene's effects provide.
-"""
-from .base import Effect  # noqa: F401  (re-exported for effect modules)
-from .damping import InitialDamping
-from .density import DensityFilter, HydrostaticReinit
-from .friction import Friction
-from .fused import PressureViscosity, WallForces
-from .inflow import Inflow
-from .outflow import Outflow
-from .gravity import Gravity
-from .lennard_jones import LennardJonesWalls
-from .manning import ManningFriction
-from .pressure import Pressure
-from .wall_pressure import WallPressure
-from .viscosity import ArtificialViscosity
 
-EFFECTS = {cls.name: cls for cls in (Pressure, ArtificialViscosity, Gravity, LennardJonesWalls, Friction,
-                                       DensityFilter, HydrostaticReinit, Inflow, Outflow, InitialDamping,
-                                       WallPressure, ManningFriction)}
+Every module of this package is imported here, so that its effects register:
+adding an effect is adding a file.
+"""
+import importlib
+import pkgutil
+
+from .base import Effect  # noqa: F401  (re-exported for effect modules)
+from .registry import EFFECTS, register, sections  # noqa: F401
+
+for _module in pkgutil.iter_modules(__path__):
+    importlib.import_module(f"{__name__}.{_module.name}")
+
+from .fused import PressureViscosity, WallForces  # noqa: E402
 
 
 def build(scene, fuse=True):

@@ -6,9 +6,17 @@ class Effect:
     name = ""
     reads = ()          # fluid fields read from neighbours (halo fields)
     reads_walls = False  # needs the wall particles near slab faces
-    writes = ()         # rate arrays it adds to
     # effects this one needs in the scene, with why: the scene is refused without them (scene.validate)
     requires = {}
+    # its own TOML section: a dataclass of keys (mpisph.params.bounded for their bounds), None when it has
+    # none; the section is named ``section``, or else the effect's name (effects.registry)
+    Params = None
+    section = ""
+
+    @classmethod
+    def check(cls, scene, path):
+        """Checks across keys that bounds alone do not catch, where the scene
+        names this effect (raise mpisph.params.SceneError naming the key)."""
 
     def __init__(self, scene):
         self.scene = scene

@@ -12,6 +12,7 @@ starts from a state that is not in discrete equilibrium.
 """
 from ..jit import pjit, prange
 from .base import Effect
+from .registry import register
 
 
 @pjit
@@ -21,9 +22,9 @@ def add_damping(n, coef, vx, vy, ax, ay):
         ay[i] -= coef * vy[i]
 
 
+@register
 class InitialDamping(Effect):
     name = "initial_damping"
-    writes = ("ax", "ay")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -5,10 +5,27 @@ the reordering by cell, every ``period_steps`` steps; cells and columns lie in
 one slab as a whole, so no halo is involved and the result does not depend on
 the decomposition.
 """
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..kernels import columns
+from ..params import bounded
 from .base import Effect
+from .registry import register
+
+
+@dataclass
+class DensityFilterParams:
+    k_std: float = bounded(2.0, 0, open_lo=True)  # density_filter: reset densities outside cell mean +- k_std * std
+    period_steps: int = bounded(20, 1)  # density_filter: run every this many steps
+
+
+@dataclass
+class HydrostaticReinitParams:
+    period_steps: int = bounded(200, 1)  # hydrostatic_reinit: run every this many steps
+    gap_over_dx: float = bounded(2.0, 0, open_lo=True)  # hydrostatic_reinit: a vertical gap > this * dx ends the connected water
+    level_weight: float = bounded(0.1, 0, 1, note=", 0 meaning the literal surface")  # hydrostatic_reinit: eta = top + dx/2 + delta, delta averaged with this weight per reset (0: literal, drifts)
 
 
 def _owned_cells(stepper):
@@ -22,11 +39,12 @@ def _owned_cells(stepper):
     return g, g.cell_start
 
 
+@register
 class DensityFilter(Effect):
     """Per cell: a density outside mean +- k std is given the cell mean;
     the cell's mean density and every mass are kept."""
     name = "density_filter"
-    writes = ("rho",)
+    Params = DensityFilterParams
     state_summed = ("changed",)     # its phase is step_count % every: the stepper's step is kept
 
     def __init__(self, scene):
@@ -45,6 +63,7 @@ class DensityFilter(Effect):
         self.changed += columns.density_filter(stepper.fluid.rho, start, g.nx * g.ny, self.k)
 
 
+@register
 class HydrostaticReinit(Effect):
     """Per column of cells: density reset to hydrostatic below the column's
     lowest free surface (section 4).
@@ -71,7 +90,7 @@ class HydrostaticReinit(Effect):
     state).  The sums are exactly rounded (math.fsum over columns), so delta
     is the same whatever the decomposition; it is kept in checkpoints."""
     name = "hydrostatic_reinit"
-    writes = ("rho",)
+    Params = HydrostaticReinitParams
     state_same = ("offset",)
     state_summed = ("changed",)
 

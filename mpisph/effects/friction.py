@@ -12,13 +12,14 @@ docs/alpha_law.md; not calibrated).
 """
 from ..kernels import walls as kwalls
 from .base import Effect, ForceTally
+from .registry import register
 
 
+@register
 class Friction(Effect):
     name = "friction"
     state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads_walls = True
-    writes = ("ax", "ay")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -24,7 +24,6 @@ class Fused(Effect):
         self._parts = parts
         self.name = "+".join(p.name for p in parts)
         self.reads = tuple(dict.fromkeys(f for p in parts for f in p.reads))
-        self.writes = tuple(dict.fromkeys(f for p in parts for f in p.writes))
         self.reads_walls = any(p.reads_walls for p in parts)
 
     def parts(self):

@@ -5,6 +5,7 @@ g = 9.81 (sin theta, -cos theta) with tan theta = S0.  Slabs then run
 along the channel axis and depth is measured along y.
 """
 from .base import Effect
+from .registry import register
 from ..jit import pjit, prange
 
 
@@ -15,9 +16,9 @@ def add_gravity(n, gx, gy, ax, ay):
         ay[i] += gy
 
 
+@register
 class Gravity(Effect):
     name = "gravity"
-    writes = ("ax", "ay")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -21,13 +21,26 @@ pushed back by the pressure deficit otherwise), and ``inflow.controlled_zone_dx`
 dx when set (the paper's ~10 dx, needed in subcritical flow).
 """
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..jit import pjit, prange
 from ..kernels.integrate import tait_density
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
+from ..params import SceneError, bounded, number_list
 from .base import Effect
+from .registry import register
+
+
+@dataclass
+class InflowParams:
+    discharge_m2s: float = bounded(1.0, 0, open_lo=True)  # inflow: unit discharge q (m^2/s per metre of width)
+    depth_m: float = bounded(0.5, 0, open_lo=True)  # inflow: depth of the injected layers (rounded to whole dx)
+    x_m: float = 0.0                # inflow: x of the inlet (new layers start here)
+    bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
+    controlled_zone_dx: float = bounded(10.0, 0)  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
+    row_speeds_m_s: list = field(default_factory=list)  # inflow: a velocity profile, one speed per row from the bed up, scaled to carry the discharge ([]: uniform)
 
 
 @pjit
@@ -46,11 +59,44 @@ def impose_velocity(n, x_zone_end, u_rows, first_id, ids, x, vx, vy):
             vy[i] = 0.0
 
 
+@register
 class Inflow(Effect):
     name = "inflow"
-    writes = ("x", "y", "vx", "vy", "rho", "mass", "id")
+    Params = InflowParams
     # the schedule: row r's k-th particle is due at t_base[r] + (k - k_base[r]) dx / u[r]
     state_same = ("counts", "u_rows", "t_base_rows", "k_base_rows")
+
+    @classmethod
+    def check(cls, scene, path):
+        """The inlet's depth and profile, its place, and the speed it needs against physics.max_speed_m_s."""
+        p, d, c = scene.particles, scene.domain, scene.inflow
+        if c.depth_m < 0.5 * p.dx_m:
+            raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
+        rows = max(1, int(round(c.depth_m / p.dx_m)))
+        if c.row_speeds_m_s:
+            speeds = number_list(path, "inflow.row_speeds_m_s", c.row_speeds_m_s, rows)
+            if not all(v > 0 for v in speeds):
+                raise SceneError(path, "inflow.row_speeds_m_s", f"every speed must be > 0 (got {c.row_speeds_m_s})")
+            c.row_speeds_m_s = speeds
+        if not d.x_min_m <= c.x_m < d.x_max_m:
+            raise SceneError(path, "inflow.x_m", f"must lie in the [domain] box [{d.x_min_m}, {d.x_max_m})")
+        if d.periodic_x:
+            raise SceneError(path, "effects", "inflow needs a non-periodic domain (domain.periodic_x = false)")
+        # what the inlet can deliver: rows of round(depth/dx) particles carrying q
+        layers = rows
+        shape = c.row_speeds_m_s or [1.0]
+        u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
+        if u > scene.physics.max_speed_m_s:
+            raise SceneError(path, "inflow.discharge_m2s",
+                             f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
+                             f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
+                             f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
+                             f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
+                             f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
+        full = (min(scene.outflow.x_m, d.x_max_m) - c.x_m) * c.depth_m / p.dx_m ** 2
+        if not full <= 1e9:
+            raise SceneError(path, "inflow.depth_m", f"the channel full at the inflow depth holds {full:.3g} particles "
+                                                     f"(more than 1e9): shorten the channel or coarsen particles.dx_m")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -1,14 +1,15 @@
 """Lennard-Jones wall particles: E6 repulsion, the walls of the paper."""
 from ..kernels import walls as kwalls
 from .base import Effect, ForceTally
+from .registry import register
 
 
+@register
 class LennardJonesWalls(Effect):
     name = "lennard_jones_walls"
     state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads = ()          # only wall particles, which every rank builds itself
     reads_walls = True
-    writes = ("ax", "ay")
 
     def __init__(self, scene):
         super().__init__(scene)

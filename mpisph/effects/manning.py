@@ -35,6 +35,7 @@ import numpy as np
 
 from ..kernels import bed as kbed
 from .base import Effect, ForceTally
+from .registry import register
 
 UP_FACING = 0.5     # a segment is a bed when its unit normal's y component is at least this
 
@@ -49,11 +50,11 @@ def bed_segments(segments):
     return np.array(rows, float).reshape(-1, 4)
 
 
+@register
 class ManningFriction(Effect):
     name = "manning_friction"
     reads = ("x", "y", "vx", "vy", "rho", "mass")
     state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
-    writes = ("ax", "ay")
     requires = {"pressure": "reads the water column through the pressure effect's halo",
                 "lennard_jones_walls": "acts on the band the bed's Lennard-Jones wall holds"}
 

@@ -20,10 +20,20 @@ rounded to QUANTUM, summed as integers, so it is exact and the same on any
 rank count.  Forces computed on buffer particles (the bed's among them) are
 not applied to them.
 """
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..jit import jit, pjit, prange
+from ..params import SceneError, bounded
 from .base import Effect
+from .registry import register
+
+@dataclass
+class OutflowParams:
+    x_m: float = 1.0e30             # outflow: particles at x >= x_m leave the channel
+    buffer_m: float = bounded(0.0, 0, note=", 0 meaning none")  # outflow: particles in [x_m - buffer_m, x_m) glide along the bed at the mean speed of the water just upstream, keeping their density
+
 
 QUANTUM = 1e-6          # m/s: the buffer's speeds are summed in these units (exactly, as integers)
 
@@ -52,10 +62,24 @@ def hold_buffer(n, x_start, u, x, vx, vy, rho, vx0, rho0):
             rho[i] = rho0[i]
 
 
+@register
 class Outflow(Effect):
     name = "outflow"
-    writes = ("x", "vx", "vy", "rho")          # vx, vy, rho: the buffer's
+    Params = OutflowParams
     state_summed = ("left_local", "left_mass_local")
+
+    @classmethod
+    def check(cls, scene, path):
+        """Downstream of the inlet, its buffer too, where the scene has one."""
+        if "inflow" not in scene.effects:
+            return
+        c = scene.inflow
+        if not scene.outflow.x_m > c.x_m:
+            raise SceneError(path, "outflow.x_m", f"must lie downstream of inflow.x_m = {c.x_m} (got {scene.outflow.x_m})")
+        if not scene.outflow.x_m - scene.outflow.buffer_m > c.x_m:
+            raise SceneError(path, "outflow.buffer_m", f"the buffer [outflow.x_m - buffer_m, outflow.x_m) must lie "
+                                                       f"downstream of inflow.x_m = {c.x_m} (got buffer_m = "
+                                                       f"{scene.outflow.buffer_m} with x_m = {scene.outflow.x_m})")
 
     def __init__(self, scene):
         super().__init__(scene)

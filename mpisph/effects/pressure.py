@@ -3,12 +3,13 @@ from ..kernels import integrate, pairs
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from ..kernels.vmath import whole_exponent
 from .base import Effect
+from .registry import register
 
 
+@register
 class Pressure(Effect):
     name = "pressure"
     reads = ("x", "y", "vx", "vy", "rho", "mass")
-    writes = ("drho", "ax", "ay", "p")
 
     def __init__(self, scene):
         super().__init__(scene)

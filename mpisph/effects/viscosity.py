@@ -5,12 +5,13 @@ from ..kernels import integrate, pairs
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from ..kernels.vmath import whole_exponent
 from .base import Effect
+from .registry import register
 
 
+@register
 class ArtificialViscosity(Effect):
     name = "artificial_viscosity"
     reads = ("x", "y", "vx", "vy", "rho", "mass")
-    writes = ("ax", "ay", "mu_max")
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -13,13 +13,14 @@ METHOD.md's walls have no such term: a scene names ``wall_pressure`` to try it.
 from ..kernels import walls as kwalls
 from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from .base import Effect, ForceTally
+from .registry import register
 
 
+@register
 class WallPressure(Effect):
     name = "wall_pressure"
     state_summed = ("impulse",)
     reads_walls = True
-    writes = ("drho", "ax", "ay")
     requires = {"pressure": "reads p, which the pressure effect computes"}
 
     def __init__(self, scene):

@@ -1,0 +1,31 @@
+"""The effects a scene may name.
+
+Each effect module decorates its class with :func:`register`; importing
+``mpisph.effects`` imports every module of the package, so a new effect is
+one new file.  An effect that has parameters of its own declares them as a
+dataclass, ``Params`` (its TOML section, named ``section`` or else the
+effect's name), beside its code; ``mpisph.scene`` makes each such section a
+field of the Scene and checks its declared bounds where the scene names the
+effect.
+"""
+EFFECTS = {}
+
+
+def register(cls):
+    """Class decorator: ``cls.name`` becomes a name a scene may list."""
+    if not cls.name:
+        raise ValueError(f"{cls.__name__} has no name")
+    if EFFECTS.get(cls.name, cls) is not cls:
+        raise ValueError(f"two effects are named {cls.name!r}: {EFFECTS[cls.name].__name__} and {cls.__name__}")
+    EFFECTS[cls.name] = cls
+    return cls
+
+
+def section_of(cls):
+    """The TOML section of an effect class with parameters, else None."""
+    return (cls.section or cls.name) if cls.Params is not None else None
+
+
+def sections():
+    """{section: (parameter dataclass, effect name)} of the registered effects that own one."""
+    return {section_of(cls): (cls.Params, cls.name) for cls in EFFECTS.values() if cls.Params is not None}
