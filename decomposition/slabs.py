@@ -4,13 +4,9 @@ No MPI here: every function takes arrays and returns arrays, so the tests can
 call them directly.  Columns are the cell columns of the global grid; a slab
 is a contiguous range of columns ``[edges[r], edges[r+1])``.
 """
-import os
-
-import numba
 import numpy as np
 
-# MPISPH_NOJIT=1 (mpisph.jit) also turns the compiled copies off
-_NOJIT = os.environ.get("MPISPH_NOJIT", "0") not in ("", "0")
+from mpisph.jit import NOJIT, jit          # the project's one compilation policy (MPISPH_NOJIT=1: plain numpy)
 
 
 class DecompositionError(ValueError):
@@ -142,14 +138,14 @@ def compiled_ok(arrays, buf=None):
     """Whether the compiled copies apply: C-contiguous 1D float64 arrays (the
     fields of mpisph.particles are) and a C-contiguous (k, len(arrays))
     float64 buffer; otherwise numpy copies."""
-    if _NOJIT:
+    if NOJIT:
         return False
     ok = buf is None or (buf.dtype == np.float64 and buf.ndim == 2 and buf.flags.c_contiguous
                          and buf.shape[1] == len(arrays))
     return ok and all(a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous for a in arrays)
 
 
-@numba.njit(cache=True)
+@jit
 def _gather(arrays, idx, shift_x, buf):
     for r in range(len(idx)):
         k = idx[r]
@@ -160,7 +156,7 @@ def _gather(arrays, idx, shift_x, buf):
             buf[r, 0] += shift_x
 
 
-@numba.njit(cache=True)
+@jit
 def _scatter(buf, arrays, start):
     for r in range(buf.shape[0]):
         for c in range(len(arrays)):
