@@ -107,8 +107,11 @@ def abort_on_error(func, *args, comm=None, **kw):
         comm.Abort(1)
 
 
-# message tags by direction of travel (+1: the buffer after the count)
+# A message's tag is its direction of travel plus its kind, so that messages
+# between the same two ranks (on one or two periodic ranks, both neighbours
+# are one rank) never match the wrong receive.
 TO_RIGHT, TO_LEFT = 20, 30
+COUNT, ROWS, HALO_UPDATE = 0, 1, 2     # kinds: a row count, the rows after it, a halo update's rows
 
 
 class SlabDecomposition:
@@ -221,12 +224,12 @@ class SlabDecomposition:
         rcounts = [np.zeros(1, np.int64), np.zeros(1, np.int64)]
         # (neighbour, tag of what we send it, tag of what it sends us)
         peers = ((self.left, TO_LEFT, TO_RIGHT), (self.right, TO_RIGHT, TO_LEFT))
-        reqs = [comm.Irecv(rcounts[k], source=p, tag=t_in) for k, (p, _, t_in) in enumerate(peers)]
-        reqs += [comm.Isend(counts[k], dest=p, tag=t_out) for k, (p, t_out, _) in enumerate(peers)]
+        reqs = [comm.Irecv(rcounts[k], source=p, tag=t_in + COUNT) for k, (p, _, t_in) in enumerate(peers)]
+        reqs += [comm.Isend(counts[k], dest=p, tag=t_out + COUNT) for k, (p, t_out, _) in enumerate(peers)]
         self._wait(reqs)
         out = [np.empty((int(rcounts[k][0]), ncol), dtype) for k in range(2)]
-        reqs = [comm.Irecv(out[k], source=p, tag=t_in + 1) for k, (p, _, t_in) in enumerate(peers)]
-        reqs += [comm.Isend(sends[k], dest=p, tag=t_out + 1) for k, (p, t_out, _) in enumerate(peers)]
+        reqs = [comm.Irecv(out[k], source=p, tag=t_in + ROWS) for k, (p, _, t_in) in enumerate(peers)]
+        reqs += [comm.Isend(sends[k], dest=p, tag=t_out + ROWS) for k, (p, t_out, _) in enumerate(peers)]
         self._wait(reqs)
         for k, (p, _, _) in enumerate(peers):
             if p != MPI.PROC_NULL:
@@ -237,7 +240,8 @@ class SlabDecomposition:
     def migrate(self, fluid, state_fields):
         """Send owned particles that left the slab to their new owner.
 
-        Called once per step, after the last Runge-Kutta stage and before
+        Called at the start of a step whose lists are rebuilt (the stepper
+        keeps its lists while they hold: mpisph.step), before
         ``build_halo``; drops the halo.  Particles travel with every field in
         ``state_fields`` and their global id.  A particle whose new owner is
         not a neighbouring slab would have crossed a whole slab in one step:
@@ -314,7 +318,7 @@ class SlabDecomposition:
     def build_halo(self, fluid, fields):
         """Choose and send the particles each neighbour needs; keep the lists.
 
-        Called once per step after ``migrate``: owned particles within
+        Called after ``migrate``, at a step whose lists are rebuilt: owned particles within
         ``halo_width`` of a face are copied to the neighbour across it (with
         the periodic shift where the face is the wrap) and appended after the
         owned ones, from the left first.  ``fields`` are the fields the active
@@ -364,10 +368,10 @@ class SlabDecomposition:
         for k, (p, t_out, t_in) in enumerate(((self.left, TO_LEFT, TO_RIGHT), (self.right, TO_RIGHT, TO_LEFT))):
             idx, shift = self._send[k]
             if len(self._recv_buf[k]):
-                reqs.append(comm.Irecv(self._recv_buf[k], source=p, tag=t_in + 2))
+                reqs.append(comm.Irecv(self._recv_buf[k], source=p, tag=t_in + HALO_UPDATE))
             if len(idx) and p != MPI.PROC_NULL:
                 slabs.pack(arrays, idx, shift, out=self._send_buf[k], compiled=self._compiled)
-                reqs.append(comm.Isend(self._send_buf[k], dest=p, tag=t_out + 2))
+                reqs.append(comm.Isend(self._send_buf[k], dest=p, tag=t_out + HALO_UPDATE))
                 self.bytes_sent += self._send_buf[k].nbytes
                 self.messages_sent += 1
         self._pending = reqs
