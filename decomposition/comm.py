@@ -137,11 +137,11 @@ class SlabDecomposition:
         self.comm = comm
         self.rank, self.size = comm.rank, comm.size
         self.yielding = comm.size > 1 and wait_mode(comm) == "yield"
-        self.x0, self.cs, self.ncols = float(x0), float(cell_size), int(ncols)
+        self.x0, self.cell_size, self.ncols = float(x0), float(cell_size), int(ncols)
         self.width = float(halo_width)
         self.periodic = bool(periodic)
-        self.period = self.ncols * self.cs
-        self.halo_cols = int(np.ceil(self.width / self.cs))
+        self.period = self.ncols * self.cell_size
+        self.halo_cols = int(np.ceil(self.width / self.cell_size))
         if self.periodic and self.period < 2 * self.width:
             raise slabs.DecompositionError(f"periodic length {self.period:.3g} m is shorter than twice the halo width "
                              f"{self.width:.3g} m")
@@ -171,8 +171,8 @@ class SlabDecomposition:
         self.edges = np.asarray(edges, np.int64)
         c0, c1 = self.edges[self.rank], self.edges[self.rank + 1]
         self.col_lo, self.col_hi = int(c0), int(c1)
-        self.x_lo = self.x0 + c0 * self.cs
-        self.x_hi = self.x0 + c1 * self.cs
+        self.x_lo = self.x0 + c0 * self.cell_size
+        self.x_hi = self.x0 + c1 * self.cell_size
         # the local grid: own columns plus the halo columns on each side
         self.grid_col_lo = self.col_lo - self.halo_cols - 1
         self.grid_ncols = (self.col_hi - self.col_lo) + 2 * self.halo_cols + 2
@@ -183,12 +183,12 @@ class SlabDecomposition:
 
     def column_counts(self, x):
         """Global per-column particle count (allreduce of the local histograms)."""
-        cols = np.clip(slabs.columns(x, self.x0, self.cs), 0, self.ncols - 1)
+        cols = np.clip(slabs.columns(x, self.x0, self.cell_size), 0, self.ncols - 1)
         return self._reduce(np.bincount(cols, minlength=self.ncols), MPI.SUM)
 
     def owns(self, x):
         """Mask of positions inside this slab (ends clamped to the first/last slab)."""
-        own = slabs.owner_of_columns(slabs.columns(x, self.x0, self.cs), self.edges)
+        own = slabs.owner_of_columns(slabs.columns(x, self.x0, self.cell_size), self.edges)
         return own == self.rank
 
     def wrap(self, x):
@@ -250,7 +250,7 @@ class SlabDecomposition:
         n = fluid.n_owned
         x = fluid.x[:n]
         self.wrap(x)
-        owner = slabs.owner_of_columns(slabs.columns(x, self.x0, self.cs), self.edges)
+        owner = slabs.owner_of_columns(slabs.columns(x, self.x0, self.cell_size), self.edges)
         stay = owner == self.rank
         go_l = np.flatnonzero((owner != self.rank) & self._is_left(owner))
         go_r = np.flatnonzero((owner != self.rank) & ~self._is_left(owner))
@@ -285,7 +285,7 @@ class SlabDecomposition:
         """
         n = fluid.n_owned
         self.wrap(fluid.x[:n])
-        owner = slabs.owner_of_columns(slabs.columns(fluid.x[:n], self.x0, self.cs), self.edges)
+        owner = slabs.owner_of_columns(slabs.columns(fluid.x[:n], self.x0, self.cell_size), self.edges)
         arrays = [getattr(fluid, f) for f in state_fields]
         out = []
         for r in range(self.size):

@@ -78,7 +78,7 @@ def write(sim, folder, crash_for_test=False):
         summed[name][k] = vals if is_list else vals[0]
         pos += m
     meta = dict(t=st.t, step=st.step_count, dt=st.dt, ranks=d.size, edges=[int(c) for c in d.edges],
-                x0=d.x0, cell_m=d.cs, ncols=d.ncols, halo_width_m=d.width, periodic=d.periodic,
+                x0=d.x0, cell_m=d.cell_size, ncols=d.ncols, halo_width_m=d.width, periodic=d.periodic,
                 rebalances=sim.rebalances, effects_same=same, effects_summed=summed,
                 output=sim.output_state(), n_global_initial=sim.n_global)
     final = _path(folder, st.step_count)
@@ -155,7 +155,7 @@ def latest(folder):
 
 def _columns(x, d):
     """Global cell column of each position, clamped to the grid (as slab ownership is)."""
-    return np.clip(np.floor((np.asarray(x) - d.x0) / d.cs).astype(np.int64), 0, d.ncols - 1)
+    return np.clip(np.floor((np.asarray(x) - d.x0) / d.cell_size).astype(np.int64), 0, d.ncols - 1)
 
 
 def read_slab(path, d):

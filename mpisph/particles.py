@@ -14,7 +14,7 @@ import numpy as np
 STATE_FIELDS = ("x", "y", "vx", "vy", "rho", "mass")
 # p: pressure (E3); pr = p / rho^2 and c (local sound speed): per-particle
 # factors computed once per stage so that pair loops do no pow or division
-FLOAT_FIELDS = STATE_FIELDS + ("p", "pr", "c", "x0", "y0", "vx0", "vy0", "rho_0", "ax", "ay", "drho", "mu_max")
+FLOAT_FIELDS = STATE_FIELDS + ("p", "pr", "c", "x_n", "y_n", "vx_n", "vy_n", "rho_n", "ax", "ay", "drho", "mu_max")
 INT_FIELDS = ("id",)
 
 

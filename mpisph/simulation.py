@@ -77,7 +77,7 @@ class Simulation:
         owners of their cleared positions (a move of at most r0)."""
         sc, d = self.scene, self.decomp
         p, ph = sc.particles, sc.physics
-        counts = geometry.lattice_column_counts(sc.fluid, p.dx_m, d.x0, d.cs, d.ncols)
+        counts = geometry.lattice_column_counts(sc.fluid, p.dx_m, d.x0, d.cell_size, d.ncols)
         self.n_global = int(counts.sum())
         d.balance(counts)
         lo = -math.inf if d.rank == 0 else d.x_lo          # the end slabs own what lies beyond the ends

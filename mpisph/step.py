@@ -56,7 +56,7 @@ from .particles import STATE_FIELDS
 
 LIST_REUSE = os.environ.get("MPISPH_LIST_REUSE", "1") not in ("", "0")
 
-# Shu-Osher TVD RK3: u <- a u0 + b (u + dt L(u))
+# Shu-Osher TVD RK3: u <- a u_n + b (u + dt L(u)), u_n the step's start
 RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
 
 
@@ -65,8 +65,8 @@ class Grid:
 
     def __init__(self, x0, col0, y0, cell_size, nx, ny):
         # x0: origin of the global grid; col0: global column of local column 0
-        self.x0, self.col0, self.y0, self.cs = float(x0), int(col0), float(y0), float(cell_size)
-        self.inv_cs = 1.0 / self.cs
+        self.x0, self.col0, self.y0, self.cell_size = float(x0), int(col0), float(y0), float(cell_size)
+        self.inv_cs = 1.0 / self.cell_size
         self.nx, self.ny = int(nx), int(ny)
         self.cell_start = np.zeros(self.nx * self.ny + 1, np.int64)
 
@@ -148,8 +148,8 @@ class Stepper:
         most that) with fewer candidates than 3 x 3 cells of the width."""
         d, dom = self.decomp, self.scene.domain
         height = dom.y_max_m - dom.y_min_m
-        ny = max(1, int(math.ceil(height / d.cs)))
-        self.grid = Grid(d.x0, d.grid_col_lo, dom.y_min_m, d.cs, d.grid_ncols, ny)
+        ny = max(1, int(math.ceil(height / d.cell_size)))
+        self.grid = Grid(d.x0, d.grid_col_lo, dom.y_min_m, d.cell_size, d.grid_ncols, ny)
         ls = 0.5 * d.width
         col0 = int(math.floor((d.x_lo - d.width - d.x0) / ls)) - 1
         ncols = int(math.ceil((d.x_hi - d.x_lo + 2 * d.width) / ls)) + 3
@@ -375,11 +375,11 @@ class Stepper:
         if not prepared:
             self.prepare()
         n = f.n_owned
-        f.x0[:n] = f.x[:n]
-        f.y0[:n] = f.y[:n]
-        f.vx0[:n] = f.vx[:n]
-        f.vy0[:n] = f.vy[:n]
-        f.rho_0[:n] = f.rho[:n]
+        f.x_n[:n] = f.x[:n]
+        f.y_n[:n] = f.y[:n]
+        f.vx_n[:n] = f.vx[:n]
+        f.vy_n[:n] = f.vy[:n]
+        f.rho_n[:n] = f.rho[:n]
         dt = 0.0
         for s, (a, b) in enumerate(RK3):
             self.evaluate(s)
@@ -392,7 +392,7 @@ class Stepper:
                     dt = max(t_end - self.t, 1e-300)
                 self._tick("dt", t0)
             t0 = time.perf_counter()
-            integrate.rk_stage(n, a, b, dt, f.x0, f.y0, f.vx0, f.vy0, f.rho_0,
+            integrate.rk_stage(n, a, b, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
                                f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)
             for hook in self.constrain_hooks:
                 hook(self.ctx)

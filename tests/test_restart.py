@@ -244,7 +244,7 @@ def test_each_rank_reads_only_its_slab_of_a_checkpoint(runs):
 
     class Slabs:                                # what read_slab needs of a decomposition
         def __init__(self, rank, size):
-            self.rank, self.size, self.x0, self.cs, self.ncols = rank, size, 0.0, 0.0, 0
+            self.rank, self.size, self.x0, self.cell_size, self.ncols = rank, size, 0.0, 0.0, 0
             self.edges = None
 
         def balance(self, weights):
@@ -252,9 +252,9 @@ def test_each_rank_reads_only_its_slab_of_a_checkpoint(runs):
     ids = []
     for rank in range(3):
         d = Slabs(rank, 3)
-        d.x0, d.cs, d.ncols = float(meta["x0"]), float(meta["cell_m"]), int(meta["ncols"])
+        d.x0, d.cell_size, d.ncols = float(meta["x0"]), float(meta["cell_m"]), int(meta["ncols"])
         _, mine = checkpoint.read_slab(path, d)
-        cols = np.clip(np.floor((mine["x"] - d.x0) / d.cs).astype(int), 0, d.ncols - 1)
+        cols = np.clip(np.floor((mine["x"] - d.x0) / d.cell_size).astype(int), 0, d.ncols - 1)
         assert np.all(slabs.owner_of_columns(cols, d.edges) == rank)
         ids.append(mine["id"])
     ids = np.concatenate(ids)

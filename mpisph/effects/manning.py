@@ -87,8 +87,8 @@ class ManningFriction(Effect):
     def _stations(self, g):
         """The global index of the first local station (at x_min + k0 D), and
         the station arrays, covering the lists' grid."""
-        k0 = math.floor((g.x0 + g.col0 * g.cs - self.x_min) / self.delta) - 1
-        ns = int(math.ceil(g.nx * g.cs / self.delta)) + 3
+        k0 = math.floor((g.x0 + g.col0 * g.cell_size - self.x_min) / self.delta) - 1
+        ns = int(math.ceil(g.nx * g.cell_size / self.delta)) + 3
         if len(getattr(self, "s_vol", ())) != ns:
             self.s_vol, self.s_mass, self.s_q, self.s_band, self.accel = (np.zeros(ns) for _ in range(5))
         return k0

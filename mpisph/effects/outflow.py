@@ -52,14 +52,14 @@ def zone_speeds(n, x_lo, x_hi, x, vx):
 
 
 @pjit
-def hold_buffer(n, x_start, u, x, vx, vy, rho, vx0, rho0):
+def hold_buffer(n, x_start, u, x, vx, vy, rho, vx_n, rho_n):
     """Particles at x >= x_start move at u along the bed (at their step-start
     vx where u is NaN: no water upstream yet) with their step-start rho."""
     for i in prange(n):
         if x[i] >= x_start:
-            vx[i] = u if u == u else vx0[i]
+            vx[i] = u if u == u else vx_n[i]
             vy[i] = 0.0
-            rho[i] = rho0[i]
+            rho[i] = rho_n[i]
 
 
 @register
@@ -111,7 +111,7 @@ class Outflow(Effect):
         if not self.buffer:
             return
         f = ctx.fluid
-        hold_buffer(f.n_owned, self.x_buffer, self.u_buffer, f.x, f.vx, f.vy, f.rho, f.vx0, f.rho_0)
+        hold_buffer(f.n_owned, self.x_buffer, self.u_buffer, f.x, f.vx, f.vy, f.rho, f.vx_n, f.rho_n)
 
     def counters(self):
         if self.decomp is None:

@@ -61,19 +61,20 @@ def tait_density(p, rho0, b, gamma):
 
 
 @pjit
-def rk_stage(n, a, bw, dt, x0, y0, vx0, vy0, r0,
+def rk_stage(n, a, bw, dt, x_n, y_n, vx_n, vy_n, rho_n,
              x, y, vx, vy, rho, ax, ay, drho):
     """One stage of the TVD (Shu-Osher) third-order Runge-Kutta scheme.
 
-    u <- a u0 + bw (u + dt L(u)), with L = (v, a, drho/dt);
+    u <- a u_n + bw (u + dt L(u)), with u_n the step's start (x_n, ..., rho_n)
+    and L = (v, a, drho/dt);
     (a, bw) = (0, 1), (3/4, 1/4), (1/3, 2/3) for the three stages.
     """
     for i in prange(n):
-        xn = a * x0[i] + bw * (x[i] + dt * vx[i])
-        yn = a * y0[i] + bw * (y[i] + dt * vy[i])
-        vxn = a * vx0[i] + bw * (vx[i] + dt * ax[i])
-        vyn = a * vy0[i] + bw * (vy[i] + dt * ay[i])
-        rn = a * r0[i] + bw * (rho[i] + dt * drho[i])
+        xn = a * x_n[i] + bw * (x[i] + dt * vx[i])
+        yn = a * y_n[i] + bw * (y[i] + dt * vy[i])
+        vxn = a * vx_n[i] + bw * (vx[i] + dt * ax[i])
+        vyn = a * vy_n[i] + bw * (vy[i] + dt * ay[i])
+        rn = a * rho_n[i] + bw * (rho[i] + dt * drho[i])
         x[i] = xn
         y[i] = yn
         vx[i] = vxn
