@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .effects import EFFECTS, sections as effect_sections
+from .kernels.integrate import EVALUATIONS
 from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401  (re-exported)
 
 
@@ -128,6 +129,7 @@ class Time:
     viscous_coef: float = bounded(0.4, 0, 1, open_lo=True)  # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
     dt_max_s: float = bounded(1.0e-2, 0, open_lo=True)  # upper bound on dt
     dt_min_s: float = 1.0e-7        # floor: a scene whose dt would be smaller is refused, a run whose dt falls below it stops
+    integrator: str = "rk3"         # "rk3": the paper's third-order Runge-Kutta (3 force evaluations a step); "symplectic": predictor-corrector, 2 a step (not the paper's; docs/accuracy_cost.md)
 
 
 @dataclass
@@ -224,6 +226,7 @@ Scene = dataclasses.make_dataclass(
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
+INTEGRATOR_NAMES = tuple(EVALUATIONS)            # time.integrator (kernels.integrate)
 FRICTION_COUNTS = ("particle", "pair")
 
 
@@ -418,6 +421,8 @@ def _validate_time_and_output(scene, path):
             raise SceneError(path, "profiles.x_end_m", f"must be > profiles.x_start_m (got {pr.x_end_m})")
         pr.vertical_x_m = [float(v) for v in number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
                                                           len(pr.vertical_x_m))]
+    if t.integrator not in INTEGRATOR_NAMES:
+        raise SceneError(path, "time.integrator", f"unknown {t.integrator!r}; allowed: {', '.join(INTEGRATOR_NAMES)}")
     if not 0 < t.dt_min_s < t.dt_max_s:
         raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")
     # the Courant step at the scene's sound speed and expected speed

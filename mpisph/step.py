@@ -47,7 +47,7 @@ import time
 import numpy as np
 
 from . import guard
-from .effects.base import Effect
+from .effects.base import RK3_WEIGHTS, Effect
 from .kernels import grid as kgrid
 from .kernels import integrate
 from .kernels import neighbours
@@ -58,6 +58,9 @@ LIST_REUSE = os.environ.get("MPISPH_LIST_REUSE", "1") not in ("", "0")
 
 # Shu-Osher TVD RK3: u <- a u_n + b (u + dt L(u)), u_n the step's start
 RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
+# time.integrator -> the weights of its stages' rates in the momentum update (the wall tallies use them);
+# "symplectic" is beyond the paper, an option (Stepper._symplectic_step)
+STAGE_WEIGHTS = {"rk3": RK3_WEIGHTS, "symplectic": (0.0, 1.0)}
 
 
 class Grid:
@@ -91,13 +94,15 @@ class StageContext:
 
 
 class Stepper:
-    """Advances fluid particles by one RK3 step with the given effects."""
+    """Advances fluid particles by one step of ``time.integrator`` with the given effects."""
 
     def __init__(self, scene, effects, decomp, fluid, walls_global, timers=None):
         self.scene, self.effects, self.decomp, self.fluid = scene, effects, decomp, fluid
         self.h = scene.h
         self.c_s = scene.c_s
         self.cfl, self.force_coef = scene.time.cfl, scene.time.force_coef
+        self.integrator = scene.time.integrator
+        self.stage_weights = STAGE_WEIGHTS[self.integrator]
         self.dt_max = scene.time.dt_max_s
         self.radius = max([e.radius() for e in effects] + [0.0])
         # fields read from neighbours: the union over the active effects
@@ -370,7 +375,7 @@ class Stepper:
         raise guard.BlowUp(msg)
 
     def step(self, t_end=math.inf, prepared=False):
-        """One full RK3 step; returns dt.  ``prepared``: prepare() was called already."""
+        """One full step of the scene's integrator; returns dt.  ``prepared``: prepare() was called already."""
         f = self.fluid
         if not prepared:
             self.prepare()
@@ -380,26 +385,51 @@ class Stepper:
         f.vx_n[:n] = f.vx[:n]
         f.vy_n[:n] = f.vy[:n]
         f.rho_n[:n] = f.rho[:n]
-        dt = 0.0
-        for s, (a, b) in enumerate(RK3):
-            self.evaluate(s)
-            if s == 0:
-                t0 = time.perf_counter()
-                dt = self.choose_dt()
-                if dt < self.dt_min:
-                    self._dt_floor(dt)
-                if self.t + dt > t_end:
-                    dt = max(t_end - self.t, 1e-300)
-                self._tick("dt", t0)
-            t0 = time.perf_counter()
-            integrate.rk_stage(n, a, b, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
-                               f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)
-            for hook in self.constrain_hooks:
-                hook(self.ctx)
-            self._tick("integrate", t0)
+        dt = self._first_stage(t_end)
+        if self.integrator == "rk3":
+            self._advance(lambda: integrate.rk_stage(n, 0.0, 1.0, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                                                     f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+            for s, (a, b) in enumerate(RK3[1:], start=1):
+                self.evaluate(s)
+                self._advance(lambda: integrate.rk_stage(n, a, b, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                                                         f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+        else:
+            self._symplectic_step(n, dt)
         self.t += dt
         self.step_count += 1
         self.dt = dt
         for hook in self.end_hooks:
             hook(self)
         return dt
+
+    def _first_stage(self, t_end):
+        """The rates at the step's start and the step's global dt (clipped to t_end)."""
+        self.evaluate(0)
+        t0 = time.perf_counter()
+        dt = self.choose_dt()
+        if dt < self.dt_min:
+            self._dt_floor(dt)
+        if self.t + dt > t_end:
+            dt = max(t_end - self.t, 1e-300)
+        self._tick("dt", t0)
+        return dt
+
+    def _advance(self, update):
+        """One stage's update of the owned particles, then the effects' constraints."""
+        t0 = time.perf_counter()
+        update()
+        for hook in self.constrain_hooks:
+            hook(self.ctx)
+        self._tick("integrate", t0)
+
+    def _symplectic_step(self, n, dt):
+        """``time.integrator = "symplectic"`` (beyond the paper): a predictor
+        to the half step, u_n + (dt / 2) L(u_n), and a corrector from the rates
+        there (kernels.integrate.symplectic_close): two force evaluations a
+        step against RK3's three, second order in dt."""
+        f = self.fluid
+        self._advance(lambda: integrate.rk_stage(n, 0.0, 1.0, 0.5 * dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                                                 f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+        self.evaluate(1)
+        self._advance(lambda: integrate.symplectic_close(n, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                                                         f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))

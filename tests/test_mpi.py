@@ -289,3 +289,15 @@ def test_regularisation_and_damping_two_ranks_equal_one_rank(tmp_path, effect):
     assert_same(one, two)
     plain = state(tmp_path, 1, CASES / "dam_break.toml", 300, *DAM, tag="plain")
     assert not np.array_equal(one["rho"], plain["rho"])
+
+
+def test_symplectic_two_ranks_equal_one_rank(tmp_path):
+    """time.integrator = "symplectic" (two evaluations a step, the second
+    at the half step's halo): the dam break on 2 ranks, with rebalancing,
+    is the 1-rank run bitwise, and not the RK3 run."""
+    opts = (*DAM, "time.integrator=symplectic")
+    one = state(tmp_path, 1, CASES / "dam_break.toml", 300, *opts, tag="sym")
+    two = state(tmp_path, 2, CASES / "dam_break.toml", 300, *opts, "rebalance_every=20", tag="sym2")
+    assert_same(one, two)
+    rk3 = state(tmp_path, 1, CASES / "dam_break.toml", 300, *DAM, tag="rk3")
+    assert not np.array_equal(one["x"], rk3["x"])

@@ -138,9 +138,11 @@ class ForceTally:
                 f"{prefix}_impulse_x_N_s_m": float(s[2]), f"{prefix}_impulse_y_N_s_m": float(s[3]),
                 f"{prefix}_particles": int(s[4])}
 
-    def close_step(self, dt):
-        if len(self.stage) == len(RK3_WEIGHTS):
-            for w, (fx, fy) in zip(RK3_WEIGHTS, self.stage):
+    def close_step(self, dt, weights=RK3_WEIGHTS):
+        """Add the step's impulse: dt times the stage forces, weighted as the
+        integrator weighs the stage rates in the momentum (Stepper.stage_weights)."""
+        if len(self.stage) == len(weights):
+            for w, (fx, fy) in zip(weights, self.stage):
                 self.impulse[0] += dt * w * fx
                 self.impulse[1] += dt * w * fy
         self.stage = []

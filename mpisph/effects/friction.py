@@ -43,7 +43,7 @@ class Friction(Effect):
         self.touching = n
 
     def end_step(self, stepper):
-        self.tally.close_step(stepper.dt)
+        self.tally.close_step(stepper.dt, stepper.stage_weights)
 
     def counters(self):
         """Friction force of the last stage and impulse since the start, summed

@@ -31,7 +31,7 @@ class LennardJonesWalls(Effect):
         self.tally.add_stage(fx, fy)
 
     def end_step(self, stepper):
-        self.tally.close_step(stepper.dt)
+        self.tally.close_step(stepper.dt, stepper.stage_weights)
 
     def counters(self):
         """Wall force of the last stage and impulse since the start, summed over

@@ -112,7 +112,7 @@ class ManningFriction(Effect):
         self.touching = count
 
     def end_step(self, stepper):
-        self.tally.close_step(stepper.dt)
+        self.tally.close_step(stepper.dt, stepper.stage_weights)
 
     def counters(self):
         """As the paper's friction wall's (mpisph.effects.friction): the bed

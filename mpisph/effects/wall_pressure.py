@@ -46,7 +46,7 @@ class WallPressure(Effect):
         self.tally.add_stage(fx, fy)
 
     def end_step(self, stepper):
-        self.tally.close_step(stepper.dt)
+        self.tally.close_step(stepper.dt, stepper.stage_weights)
 
     def counters(self):
         t = self.tally

@@ -60,6 +60,11 @@ def tait_density(p, rho0, b, gamma):
     return rho0 * (1.0 + p / b) ** (1.0 / gamma)
 
 
+# time.integrator -> force evaluations a step: "rk3" is the paper's; "symplectic" (beyond the paper) is
+# the predictor-corrector of symplectic_close; mpisph.cost prices a step by them
+EVALUATIONS = {"rk3": 3, "symplectic": 2}
+
+
 @pjit
 def rk_stage(n, a, bw, dt, x_n, y_n, vx_n, vy_n, rho_n,
              x, y, vx, vy, rho, ax, ay, drho):
@@ -80,6 +85,23 @@ def rk_stage(n, a, bw, dt, x_n, y_n, vx_n, vy_n, rho_n,
         vx[i] = vxn
         vy[i] = vyn
         rho[i] = rn
+
+
+@pjit
+def symplectic_close(n, dt, x_n, y_n, vx_n, vy_n, rho_n, x, y, vx, vy, rho, ax, ay, drho):
+    """The corrector of the symplectic scheme, from the rates at the half step
+    (the predictor is ``rk_stage`` with (a, bw) = (0, 1) over dt / 2):
+    v = v_n + dt a, x = x_n + dt (v_n + v) / 2, and
+    rho = rho_n (2 - eps) / (2 + eps) with eps = -dt (drho/dt) / rho at the half step."""
+    for i in prange(n):
+        vxn = vx_n[i] + dt * ax[i]
+        vyn = vy_n[i] + dt * ay[i]
+        x[i] = x_n[i] + 0.5 * dt * (vx_n[i] + vxn)
+        y[i] = y_n[i] + 0.5 * dt * (vy_n[i] + vyn)
+        eps = -dt * drho[i] / rho[i]
+        rho[i] = rho_n[i] * (2.0 - eps) / (2.0 + eps)
+        vx[i] = vxn
+        vy[i] = vyn
 
 
 @jit
