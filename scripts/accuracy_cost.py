@@ -24,6 +24,11 @@ memory is its own):
   while they hold, and on still water the
   density filter and the hydrostatic re-initialisation with their periods;
 
+* ``integrator``: ``time.integrator = "symplectic"`` (two force evaluations
+  a step) at Courant 0.1-0.4: the dam break at a/20, still water at H/20 for
+  10 s and the Manning reach of the row below, each against its own smallest
+  coefficient and against the references; the RK3 rungs are the ``steps``
+  ladder's;
 * ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
   long, 4 relaxation times, with the calibrated model (Gaussian, h = 1.5 dx)
@@ -75,6 +80,7 @@ def dam_break_scene(spec):
     sc.particles.h_over_dx = spec.get("h_over_dx", 1.2)
     sc.walls.dxc_m = 0.4 * dx
     sc.time.cfl = spec.get("cfl", sc.time.cfl)
+    sc.time.integrator = spec.get("integrator", sc.time.integrator)
     b = sc.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, A + dx / 2, dx / 2, 2 * A + dx / 2
     return sc
@@ -92,6 +98,7 @@ def still_water_scene(spec):
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, 2.0 - dx / 2, dx / 2, 1.0 + dx / 2
     sc.time.end_s = spec.get("end_s", 3.0)
     sc.time.cfl = spec.get("cfl", sc.time.cfl)
+    sc.time.integrator = spec.get("integrator", sc.time.integrator)
     for name, period in (("density_filter", spec.get("filter")), ("hydrostatic_reinit", spec.get("reinit"))):
         if period:
             sc.effects = list(sc.effects) + [name]
@@ -157,6 +164,7 @@ def measure_still_water(sim, sc):
 
 REACH_ROW = dict(c_rough=0.004, q_m2s=2.0, depth_m=0.593, manning_n=0.0213)     # Table 1
 STEP_LADDER = (0.2, 0.3, 0.4, 0.5)          # Courant coefficients of the steps ladder
+SYMPLECTIC_LADDER = (0.1, 0.2, 0.3, 0.4)    # and of the symplectic integrator's (two evaluations a step)
 # (kernel, h/dx) of the reach ladders: the calibrated model and Wendland C2 at the h of the same
 # second moment (<r^2> = h^2 for the Gaussian, 5/9 h^2 for Wendland C2 in 2-D: 1.5 dx x 3/sqrt(5) = 2.0 dx)
 REACH_MODELS = (("gaussian", H_OVER_DX), ("wendland_c2", 2.0))
@@ -173,9 +181,11 @@ def reach_scene(spec):
     spec["alpha_used"] = row["alpha"]
     text = table1.reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
                               kernel=spec["kernel"], bed_model=spec.get("bed_model", "paper"))
-    if "cfl" in spec:
+    settings = ([f"time.cfl={spec['cfl']}"] if "cfl" in spec else []) + (
+        [f'time.integrator="{spec["integrator"]}"'] if "integrator" in spec else [])
+    if settings:
         from mpisph.scene import with_settings
-        text = with_settings(text, [f"time.cfl={spec['cfl']}"], "accuracy_cost.py")
+        text = with_settings(text, settings, "accuracy_cost.py")
     spec["scene_text"] = text
     return from_dict(tomllib.loads(text), "accuracy_cost_reach.toml")
 
@@ -286,6 +296,19 @@ def ladders(names, quick):
                 runs.append(dict(ladder=f"steps reach {model}", case="reach", dx=0.1, alpha=0.01, res=10.0,
                                  kernel="gaussian", h_over_dx=H_OVER_DX, cfl=cfl, bed_model=model,
                                  label=f"reach {model} cfl {cfl}"))
+    if "integrator" in names:
+        # time.integrator = "symplectic" (issue 30): the same measures as the steps ladder, at its own Courant
+        # coefficients; each ladder's error against its smallest coefficient, and the front against the experiment
+        for cfl in SYMPLECTIC_LADDER:
+            sym = dict(integrator="symplectic", cfl=cfl)
+            runs.append(dict(sym, ladder="steps dam_break symplectic", case="dam_break", res=20,
+                             label=f"a/20 symplectic cfl {cfl}"))
+            runs.append(dict(sym, ladder="steps still_water symplectic", case="still_water", res=20, end_s=10.0,
+                             label=f"H/20 10 s symplectic cfl {cfl}"))
+            if cfl > 0.1:
+                runs.append(dict(sym, ladder="steps reach manning symplectic", case="reach", dx=0.1, alpha=0.01,
+                                 res=10.0, kernel="gaussian", h_over_dx=H_OVER_DX, bed_model="manning",
+                                 label=f"reach manning symplectic cfl {cfl}"))
     if "reach" in names:
         for kernel, hdx in REACH_MODELS:
             for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
@@ -372,7 +395,7 @@ def markdown(rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
-                    choices=["dam_break", "still_water", "options", "reach", "steps"])
+                    choices=["dam_break", "still_water", "options", "reach", "steps", "integrator"])
     ap.add_argument("--ranks-reach", type=int, default=2, help="ranks for the reach runs (mpiexec -n N)")
     ap.add_argument("--out", default="runs/accuracy_cost", help="prefix of OUT.csv and OUT.png")
     ap.add_argument("--quick", action="store_true", help="fewer, coarser runs (a few minutes)")
