@@ -1,5 +1,5 @@
 """Uniform-flow analysis of a run's ``profiles.h5`` (used by scripts/uniform_flow.py
-and ``mpisph calibrate``).  Plain h5py and numpy.
+and ``mpisph calibrate``).  numpy over mpisph.readers.
 
 1. The uniform reach: over the last ``window`` fraction of the records, the
    stations whose depth and velocity vary in time by at most ``tol_time``
@@ -17,15 +17,14 @@ and ``mpisph calibrate``).  Plain h5py and numpy.
    stress by wall over the window, the friction wall's share and
    tau_b / (rho g H S0) (E7; ``bed_shear``).
 """
-import json
 import math
 import warnings
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from . import calibration as cal
+from . import readers
 from .scene import sound_speed_of
 
 
@@ -34,24 +33,14 @@ class AnalysisError(Exception):
 
 
 def read(path):
-    """Datasets and scene of a profiles file, the valid records only."""
+    """Datasets and scene of a profiles file, the valid records only (mpisph.readers.profiles)."""
     try:
-        with h5py.File(path, "r") as h:
-            n = int(h.attrs["records"])
-            out = {"n": n, "time": h["time"][:n], "x": h["x"][:],
-                   "scene": json.loads(h.attrs["scene_json"])}
-            for k in ("depth", "velocity", "discharge", "density"):
-                out[k] = h[k][:n]
-            out["impulse"] = {k: h["impulse"][k][:n] for k in h["impulse"]} if "impulse" in h else {}
-            out["vertical"] = []
-            if "vertical" in h:
-                for key in sorted(h["vertical"], key=int):
-                    g = h["vertical"][key]
-                    out["vertical"].append({"x": float(g.attrs["x_m"]), "z": g["z"][:], "u": g["u"][:n],
-                                            "z_mean": g["z_mean"][:n] if "z_mean" in g else None})
+        out = readers.profiles(path)
+        if "density" not in out:              # the analysis needs it (files since 2026-12-17)
+            raise KeyError("no dataset 'density'")
     except (OSError, KeyError, ValueError) as exc:
         raise AnalysisError(f"{path} is not a readable mpisph profiles file ({exc})") from None
-    if n < 1:
+    if out["n"] < 1:
         raise AnalysisError(f"{path} holds no records")
     return out
 
@@ -237,30 +226,27 @@ def band(folder, x0, x1, last=2):
     on a level bed (no slope) those two are NaN."""
     folder = Path(folder)
     try:
-        with h5py.File(folder / "profiles.h5", "r") as h:
-            sc = json.loads(h.attrs["scene_json"])
+        sc = readers.scene_of(folder / "profiles.h5")
         s0, g = slope_and_g(sc)
         dx = sc["particles"]["dx_m"]
         r0, c = sc["walls"].get("r0_over_dx", 1.0) * dx, sc["walls"]["c_rough"]
         out = []
-        with h5py.File(folder / "snapshots.h5", "r") as h:
-            for name in sorted(k for k in h if k.startswith("snap_"))[-last:]:
-                p = h[name]
-                x, y, vx, vy = (p[k][:] for k in ("x", "y", "vx", "vy"))
-                water = (x >= x0) & (x < x1) & (y >= 0)
-                inside = water & (y < r0)
-                if not inside.any():
-                    raise AnalysisError(f"{folder}: no fluid particle within r0 of the bed at {x0:g} <= x < {x1:g} m")
-                depth = water.sum() * dx * dx / (x1 - x0)
-                v, v_b2 = float(vx[water].mean()), float(np.mean(vx[inside] ** 2 + vy[inside] ** 2))
-                k_b = inside.sum() * dx * dx / (r0 * (x1 - x0))
-                pull = g * depth * s0                    # zero on a level bed (water at rest)
-                us = math.sqrt(pull)
-                out.append(dict(time=float(p.attrs["time_s"]), depth=depth, velocity=v, k_b=k_b,
-                                v_b=math.sqrt(v_b2), z_b=float(y[inside].mean()),
-                                deficit=(v - math.sqrt(v_b2)) / us if us > 0 else math.nan, d_a=dx / depth,
-                                balance=c * k_b * v_b2 / pull if pull > 0 else math.nan, c_rough=c, dx=dx,
-                                slope=s0))
+        for t_snap, p in readers.snapshots(folder / "snapshots.h5", ("x", "y", "vx", "vy"), last):
+            x, y, vx, vy = (p[k] for k in ("x", "y", "vx", "vy"))
+            water = (x >= x0) & (x < x1) & (y >= 0)
+            inside = water & (y < r0)
+            if not inside.any():
+                raise AnalysisError(f"{folder}: no fluid particle within r0 of the bed at {x0:g} <= x < {x1:g} m")
+            depth = water.sum() * dx * dx / (x1 - x0)
+            v, v_b2 = float(vx[water].mean()), float(np.mean(vx[inside] ** 2 + vy[inside] ** 2))
+            k_b = inside.sum() * dx * dx / (r0 * (x1 - x0))
+            pull = g * depth * s0                    # zero on a level bed (water at rest)
+            us = math.sqrt(pull)
+            out.append(dict(time=t_snap, depth=depth, velocity=v, k_b=k_b,
+                            v_b=math.sqrt(v_b2), z_b=float(y[inside].mean()),
+                            deficit=(v - math.sqrt(v_b2)) / us if us > 0 else math.nan, d_a=dx / depth,
+                            balance=c * k_b * v_b2 / pull if pull > 0 else math.nan, c_rough=c, dx=dx,
+                            slope=s0))
     except (OSError, KeyError, ValueError) as exc:
         raise AnalysisError(f"{folder} holds no readable profiles.h5 and snapshots.h5 ({exc})") from None
     if not out:

@@ -1,6 +1,6 @@
 """A fed channel's longitudinal profile as an engineer reads it, and its Manning n.
 
-Plain h5py and numpy, for ``profiles.h5`` of a channel with inflow and
+numpy over mpisph.readers, for ``profiles.h5`` of a channel with inflow and
 outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
 
 * :func:`station_table`: per station, the time mean and spread over a window
@@ -29,13 +29,12 @@ outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
 Depth is the liquid area per unit length of channel, sum(m / rho) / dx_bin,
 normal to the bed (``profiles.h5``); the bed is along x, tilted by theta.
 """
-import json
 import math
 import warnings
 
-import h5py
 import numpy as np
 
+from . import readers
 from .scene import sound_speed_of
 
 COLUMNS = ("x_m", "bed_m", "wse_m", "wse_sd_m", "egl_m", "egl_sd_m", "depth_m", "depth_sd_m",
@@ -48,19 +47,16 @@ class ProfileError(Exception):
 
 
 def read(path):
-    """Time, stations, scene and the records of depth, velocity, discharge, Froude number."""
+    """Time, stations, scene and the records of depth, velocity, discharge, Froude number
+    (and momentum, density, beta where the file has them): mpisph.readers.profiles."""
     try:
-        with h5py.File(path, "r") as h:
-            n = int(h.attrs["records"])
-            out = {"n": n, "time": h["time"][:n], "x": h["x"][:], "scene": json.loads(h.attrs["scene_json"])}
-            for k in ("depth", "velocity", "discharge", "froude"):
-                out[k] = h[k][:n]
-            for k in ("momentum", "density", "beta"):     # density since 2026-12-19, beta since 2026-12-20
-                if k in h:
-                    out[k] = h[k][:n]
+        out = readers.profiles(path)
+        missing = [k for k in ("depth", "velocity", "discharge", "froude") if k not in out]
+        if missing:
+            raise KeyError(f"no dataset {missing[0]!r}")
     except (OSError, KeyError, ValueError) as exc:
         raise ProfileError(f"{path} is not a readable mpisph profiles file: {exc}") from None
-    if n == 0:
+    if out["n"] == 0:
         raise ProfileError(f"{path} holds no records")
     return out
 
@@ -260,15 +256,14 @@ def layer_profile(snapshots, bed_y=0.0, last=2):
     ``snapshots`` (a periodic reach's ``snapshots.h5``: every particle is in
     its uniform flow); empty layers left out."""
     try:
-        with h5py.File(snapshots, "r") as h:
-            dx = json.loads(h.attrs["scene_json"])["particles"]["dx_m"]
-            names = sorted(k for k in h if k.startswith("snap_"))[-last:]
-            y = np.concatenate([h[k]["y"][:] for k in names]) - bed_y
-            vx = np.concatenate([h[k]["vx"][:] for k in names])
+        dx = readers.scene_of(snapshots)["particles"]["dx_m"]
+        snaps = readers.snapshots(snapshots, ("y", "vx"), last)
     except (OSError, KeyError, ValueError) as exc:
         raise ProfileError(f"{snapshots} is not a readable mpisph snapshots file: {exc}") from None
-    if not names:
+    if not snaps:
         raise ProfileError(f"{snapshots} holds no snapshots")
+    y = np.concatenate([s["y"] for _, s in snaps]) - bed_y
+    vx = np.concatenate([s["vx"] for _, s in snaps])
     layer = np.floor(y / dx).astype(np.int64)
     ok = layer >= 0
     nz = int(layer[ok].max()) + 1

@@ -32,21 +32,20 @@ the friction count when it is "pair", dx when it is not 0.1 m), over the paper's
 values for the runs' C_rough and q (Table 2 rows, and Table 1's at
 alpha = 0.01; n paper from E8 with the paper's H, as scripts/table1.py).
 
-Plain h5py and numpy; runs nothing.
+Reads the runs' files (mpisph.readers, mpisph.analysis); runs nothing.
 """
 import argparse
 import csv
-import json
 import math
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from mpisph import readers  # noqa: E402
 from mpisph import reference as ref  # noqa: E402
 from mpisph.scene import sound_speed_of  # noqa: E402
 from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
@@ -55,17 +54,13 @@ from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
 def last_snapshots(folder, last=2, x_range=None):
     """(y, vx, number of snapshots) of every particle of the last ``last``
     snapshots, those with x in ``x_range`` = (x0, x1) when given."""
+    snaps = readers.snapshots(Path(folder) / "snapshots.h5", ("x", "y", "vx"), last)
     ys, vxs = [], []
-    with h5py.File(Path(folder) / "snapshots.h5", "r") as h:
-        names = sorted(k for k in h if k.startswith("snap_"))[-last:]
-        for k in names:
-            keep = slice(None)
-            if x_range is not None:
-                x = h[k]["x"][:]
-                keep = (x >= x_range[0]) & (x < x_range[1])
-            ys.append(h[k]["y"][:][keep])
-            vxs.append(h[k]["vx"][:][keep])
-    return np.concatenate(ys), np.concatenate(vxs), len(names)
+    for _, s in snaps:
+        keep = slice(None) if x_range is None else (s["x"] >= x_range[0]) & (s["x"] < x_range[1])
+        ys.append(s["y"][keep])
+        vxs.append(s["vx"][keep])
+    return np.concatenate(ys), np.concatenate(vxs), len(snaps)
 
 
 def layer_table(folder, x_range, dx, last=2):
@@ -102,7 +97,7 @@ def experiment(folder):
     """The figures of one run (see the module doc), as a dict."""
     folder = Path(folder)
     res = analyse(folder / "profiles.h5")
-    scene = json.loads(h5py.File(folder / "profiles.h5", "r").attrs["scene_json"])
+    scene = readers.scene_of(folder / "profiles.h5")
     dx, H, us, ks = res["dx"], res["depth"], res["u_star"], res["ks"]
     r0 = scene["walls"].get("r0_over_dx", 1.0) * dx
     # the row's q: the last field of scripts/table1.py's folder name (row_[alpha_]C_rough_q)

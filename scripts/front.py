@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/front.py RUN/snapshots.h5 [--a 0.25] [--png front.png]
 
-Reads the particle snapshots (plain h5py), takes the front as the largest x of
+Reads the particle snapshots (mpisph.readers), takes the front as the largest x of
 any fluid particle measured from the left wall (x = 0), and prints
 T = t sqrt(2g/a), Z = x/a, the reference Z and the relative error.
 """
@@ -10,20 +10,16 @@ import argparse
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from mpisph import reference  # noqa: E402
+from mpisph import readers, reference  # noqa: E402
 
 
 def front_history(path):
-    t, xf = [], []
-    with h5py.File(path, "r") as h:
-        for name in sorted(k for k in h if k.startswith("snap_")):
-            g = h[name]
-            t.append(float(g.attrs["time_s"]))
-            xf.append(float(g["x"][:].max()) if g["x"].shape[0] else np.nan)
+    snaps = readers.snapshots(path, ("x",))
+    t = [t for t, _ in snaps]
+    xf = [float(s["x"].max()) if len(s["x"]) else np.nan for _, s in snaps]
     return np.array(t), np.array(xf)
 
 

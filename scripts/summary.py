@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/summary.py RUN/profiles.h5 [--reach 0.2]
 
-Reads ``profiles.h5`` and the run's ``run.json`` beside it (plain h5py and
+Reads ``profiles.h5`` (mpisph.readers) and the run's ``run.json`` beside it (plain
 json) and prints the particles and mass injected, inside and left, whether
 injected = inside + left holds, and the mean depth, velocity, discharge and
 Froude number of the downstream reach (the last ``--reach`` fraction of the
@@ -15,19 +15,19 @@ import json
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from mpisph import readers  # noqa: E402
 
 
 def main(path, reach=0.2, series=0):
     path = Path(path)
     try:
-        with h5py.File(path, "r") as h:
-            n = int(h.attrs["records"])
-            t = h["time"][:n]
-            x = h["x"][:]
-            last = {k: h[k][n - 1] for k in ("depth", "velocity", "discharge", "froude")} if n else None
-            hist = {k: h[k][:n] for k in ("depth", "velocity", "momentum", "density")} if series else None
+        d = readers.profiles(path)
+        n, t, x = d["n"], d["time"], d["x"]
+        last = {k: d[k][n - 1] for k in ("depth", "velocity", "discharge", "froude")} if n else None
+        hist = {k: d[k] for k in ("depth", "velocity", "momentum", "density")} if series else None
     except (OSError, KeyError) as exc:
         sys.stderr.write(f"summary.py: error: {path} is not a readable mpisph profiles file: {exc}\n")
         return 2

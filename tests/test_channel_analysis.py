@@ -90,6 +90,7 @@ def test_layer_profile_and_row_speeds_of_a_reach(tmp_path):
             y = rng.uniform(0.0, 0.6, 3000)
             g = h.create_group(f"snap_{k:05d}")
             g["y"], g["vx"] = y, 2.0 + y
+            g.attrs["time_s"] = float(k)              # as mpisph.output writes it
     z, u = layer_profile(path)
     assert len(z) == 6 and np.allclose(u, 2.0 + z)
     assert np.all(np.abs(z - (np.arange(6) + 0.5) * 0.1) < 0.01)
