@@ -25,7 +25,7 @@ import numpy as np
 
 from . import calibration as cal
 from . import readers
-from .scene import sound_speed_of
+from .readers import sound_speed_of
 
 
 class AnalysisError(Exception):

@@ -35,7 +35,7 @@ import warnings
 import numpy as np
 
 from . import readers
-from .scene import sound_speed_of
+from .readers import sound_speed_of
 
 COLUMNS = ("x_m", "bed_m", "wse_m", "wse_sd_m", "egl_m", "egl_sd_m", "depth_m", "depth_sd_m",
            "velocity_m_s", "velocity_sd_m_s", "q_m2_s", "q_sd_m2_s", "froude", "froude_sd", "beta", "records")

@@ -18,6 +18,14 @@ def scene_of(path):
         return json.loads(h.attrs["scene_json"])
 
 
+def sound_speed_of(scene):
+    """c_s of a scene as a file holds it (:func:`scene_of`): the rule of
+    mpisph.scene.Scene.c_s, sound_speed_factor x max_speed_m_s; KeyError if
+    the dict lacks either."""
+    ph = scene["physics"]
+    return ph["sound_speed_factor"] * ph["max_speed_m_s"]
+
+
 def snapshot_names(h):
     """The snapshot groups of an open ``snapshots.h5``, oldest first."""
     return sorted(k for k in h if k.startswith("snap_"))

@@ -24,13 +24,6 @@ from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401
 H_OVER_DX_RANGE = (0.8, 2.5)
 
 
-def sound_speed_of(data):
-    """c_s of a scene kept as a dict (the ``scene_json`` of mpisph's files):
-    the rule of Scene.c_s, sound_speed_factor x max_speed_m_s; KeyError if
-    the dict lacks either."""
-    ph = data["physics"]
-    return ph["sound_speed_factor"] * ph["max_speed_m_s"]
-
 
 @dataclass
 class Domain:

@@ -47,7 +47,7 @@ sys.path.insert(0, str(ROOT))
 
 from mpisph import readers  # noqa: E402
 from mpisph import reference as ref  # noqa: E402
-from mpisph.scene import sound_speed_of  # noqa: E402
+from mpisph.readers import sound_speed_of  # noqa: E402
 from mpisph.analysis import AnalysisError, analyse, fit_log_law  # noqa: E402
 
 
