@@ -305,7 +305,7 @@ def ladders(names, quick):
                              label=f"a/20 symplectic cfl {cfl}"))
             runs.append(dict(sym, ladder="steps still_water symplectic", case="still_water", res=20, end_s=10.0,
                              label=f"H/20 10 s symplectic cfl {cfl}"))
-            if cfl > 0.1:
+            if cfl > 0.1 and not quick:         # --quick: the dam break and still water only
                 runs.append(dict(sym, ladder="steps reach manning symplectic", case="reach", dx=0.1, alpha=0.01,
                                  res=10.0, kernel="gaussian", h_over_dx=H_OVER_DX, bed_model="manning",
                                  label=f"reach manning symplectic cfl {cfl}"))
