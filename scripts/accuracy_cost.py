@@ -291,7 +291,7 @@ def ladders(names, quick):
                              label=f"a/40 cfl {cfl}"))
             runs.append(dict(ladder="steps still_water", case="still_water", res=20, cfl=cfl, end_s=10.0,
                              label=f"H/20 10 s cfl {cfl}"))
-        for model in ("manning", "paper"):
+        for model in ("manning", "paper") if not quick else ():     # --quick: the dam break and still water only
             for cfl in STEP_LADDER[:-1]:         # 0.5 costs what 0.4 does where the force condition binds
                 runs.append(dict(ladder=f"steps reach {model}", case="reach", dx=0.1, alpha=0.01, res=10.0,
                                  kernel="gaussian", h_over_dx=H_OVER_DX, cfl=cfl, bed_model=model,
