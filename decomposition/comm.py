@@ -1,5 +1,10 @@
 """Slab decomposition over mpi4py: migrate, build_halo, update_halo.
 
+Three files, one job each: ``slabs.py`` the pure slab logic (bounds from a
+load, owners, halo choice, packing), ``collectives.py`` the reductions and
+the wait policy, and this one the slab of a rank and the particle messages
+between neighbours.
+
 One slab per rank along the channel axis x.  The neighbours of a slab are
 the ranks left and right of it; at a closed end the neighbour is
 ``MPI.PROC_NULL`` (messages to it vanish, receives from it are empty), so no
@@ -9,8 +14,6 @@ the wrap are shifted by the period.
 
 Messages: counts first, then one contiguous buffer per direction.
 """
-import math
-import os
 import sys
 import time
 import traceback
@@ -19,59 +22,11 @@ import numpy as np
 from mpi4py import MPI
 
 from . import slabs
+from .collectives import WAIT_ENV, WAIT_MODES, Collectives, node_crowding, wait_mode, wait_setting  # noqa: F401
 
 
 def world():
     return MPI.COMM_WORLD
-
-
-WAIT_ENV = "MPISPH_MPI_WAIT"
-WAIT_MODES = ("auto", "spin", "yield")
-
-
-def wait_setting():
-    """The ``MPISPH_MPI_WAIT`` setting; DecompositionError names a bad value."""
-    mode = os.environ.get(WAIT_ENV, "auto").strip().lower() or "auto"
-    if mode not in WAIT_MODES:
-        raise slabs.DecompositionError(f"environment variable {WAIT_ENV}={os.environ[WAIT_ENV]!r}: "
-                                       f"allowed values are {', '.join(WAIT_MODES)}")
-    return mode
-
-
-def wait_mode(comm):
-    """How the ranks of ``comm`` wait for messages: ``"spin"`` or ``"yield"``.
-
-    MPICH polls while it waits, and the ch4 device that Debian's MPICH is
-    built with has no setting that makes a single-threaded rank give up its
-    core (``MPIR_CVAR_POLLS_BEFORE_YIELD`` is read by the ch3 device only;
-    docs/performance.md has the measurements).  With more ranks on a node
-    than cores, a rank that spins takes the core that the rank it waits for
-    needs, and every exchange waits for a time slice.  In ``"yield"`` mode
-    the decomposition's messages and reductions are nonblocking requests,
-    completed by testing and calling ``sched_yield`` between tests.
-
-    ``MPISPH_MPI_WAIT`` = ``auto`` (default: yield when a node runs more
-    ranks than the cores this process may use), ``spin`` or ``yield``.
-    Collective over ``comm``; every rank gets the same answer.
-    """
-    mode = wait_setting()
-    if mode == "auto":
-        ranks, cores = node_crowding(comm, 1)
-        mode = "yield" if ranks > cores else "spin"
-    return mode
-
-
-def node_crowding(comm, threads):
-    """(workers, cores) of the most crowded node: the ranks of ``comm`` on it
-    times ``threads`` each, against the cores its first rank may use
-    (``os.sched_getaffinity``).  Collective over ``comm``; every rank gets
-    the same answer.  ``workers > cores`` means numba's threads and the ranks
-    take turns on the cores (docs/testing.md measures what that costs).
-    """
-    local = comm.Split_type(MPI.COMM_TYPE_SHARED)
-    mine = (local.size * threads, len(os.sched_getaffinity(0)))
-    local.Free()
-    return max(comm.allgather(mine), key=lambda wc: wc[0] - wc[1])
 
 
 # seconds between writing the error and MPI_Abort: the launcher's proxies
@@ -114,7 +69,7 @@ TO_RIGHT, TO_LEFT = 20, 30
 COUNT, ROWS, HALO_UPDATE = 0, 1, 2     # kinds: a row count, the rows after it, a halo update's rows
 
 
-class SlabDecomposition:
+class SlabDecomposition(Collectives):
     """Slabs of whole cell columns of the global grid.
 
     Parameters
@@ -134,9 +89,7 @@ class SlabDecomposition:
         return lambda *a: cls(comm, *a)
 
     def __init__(self, comm, x0, cell_size, ncols, halo_width, periodic=False):
-        self.comm = comm
-        self.rank, self.size = comm.rank, comm.size
-        self.yielding = comm.size > 1 and wait_mode(comm) == "yield"
+        super().__init__(comm)
         self.x0, self.cell_size, self.ncols = float(x0), float(cell_size), int(ncols)
         self.width = float(halo_width)
         self.periodic = bool(periodic)
@@ -197,20 +150,6 @@ class SlabDecomposition:
             np.subtract(x, self.period * np.floor((x - self.x0) / self.period), out=x)
 
     # --------------------------------------------------------------- exchange
-    def _wait(self, requests):
-        """Complete ``requests``; in yield mode give up the core between tests."""
-        if not self.yielding:
-            MPI.Request.Waitall(requests)
-            return
-        while not MPI.Request.Testall(requests):
-            os.sched_yield()
-
-    def _settle(self):
-        """Before a blocking collective in yield mode: wait, yielding, until
-        every rank has arrived, so that the collective finds them all."""
-        if self.yielding:
-            self._wait([self.comm.Ibarrier()])
-
     def _exchange(self, sendbuf_left, sendbuf_right, ncol, dtype=np.float64):
         """Send to both neighbours, receive from both: counts, then buffers.
 
@@ -297,16 +236,6 @@ class SlabDecomposition:
         for buf, ids in got:
             if len(ids):
                 fluid.append_owned([buf[:, c] for c in range(buf.shape[1])], ids)
-
-    def loads(self, value):
-        """Every rank's value of a number (a load: particle count, step time), on every rank."""
-        a = np.array([float(value)])
-        out = np.empty(self.size)
-        if self.yielding:
-            self._wait([self.comm.Iallgather(a, out)])
-        else:
-            self.comm.Allgather(a, out)
-        return out
 
     def _is_left(self, owner):
         """Whether the new owner lies to the left (the short way round if periodic)."""
@@ -408,74 +337,3 @@ class SlabDecomposition:
         from_parts = type(walls)
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])
         return from_parts(cat("x"), cat("y"), cat("nx"), cat("ny"), cat("id"))
-
-    # ------------------------------------------------------------- reductions
-    def _reduce(self, values, op):
-        """Allreduce of float64 values, elementwise (yielding in yield mode)."""
-        a = np.ascontiguousarray(values, np.float64)
-        out = np.empty_like(a)
-        if self.yielding:
-            self._wait([self.comm.Iallreduce(a, out, op=op)])
-        else:
-            self.comm.Allreduce(a, out, op=op)
-        return out
-
-    def min(self, value):
-        return float(self._reduce([value], MPI.MIN)[0])
-
-    def max(self, value):
-        return float(self._reduce([value], MPI.MAX)[0])
-
-    def sum(self, values):
-        return self._reduce(values, MPI.SUM)
-
-    def fsum_columns(self, rows):
-        """Exactly rounded sums (math.fsum) of each row of ``rows`` (k x ncols,
-        per-column values of this rank's columns) over every column of every
-        rank: the same bits whatever the decomposition, because each column
-        lies in one slab and fsum does not depend on the order."""
-        rows = np.asarray(rows, np.float64)
-        keep = rows[:, np.any(rows != 0.0, axis=0)]
-        self._settle()
-        parts = self.comm.allgather(keep)
-        return np.array([math.fsum(v for p in parts for v in p[k]) for k in range(rows.shape[0])])
-
-    def max_array(self, values):
-        return self._reduce(values, MPI.MAX)
-
-    def bcast(self, value):
-        """Rank 0's value on every rank."""
-        self._settle()
-        return self.comm.bcast(value, root=0)
-
-    def all_true(self, flag):
-        return self.min(1.0 if flag else 0.0) > 0.0
-
-    def offsets(self, n_local):
-        """(offset of this rank's rows, total rows) for a global array."""
-        counts = self.loads(int(n_local)).astype(np.int64)
-        return int(counts[:self.rank].sum()), int(counts.sum())
-
-    def gather(self, obj):
-        """Python objects from every rank, in rank order, on rank 0 (None elsewhere)."""
-        self._settle()
-        return self.comm.gather(obj, root=0)
-
-    def gatherv(self, a):
-        """Rows of a from every rank, concatenated in rank order, on rank 0 (None elsewhere)."""
-        a = np.ascontiguousarray(a)
-        self._settle()
-        counts = self.comm.gather(a.shape[0], root=0)
-        if self.rank == 0:
-            out = np.empty((sum(counts),) + a.shape[1:], a.dtype)
-            row = int(np.prod(a.shape[1:])) if a.ndim > 1 else 1
-            self.comm.Gatherv(a, [out, [c * row for c in counts]], root=0)
-            return out
-        self.comm.Gatherv(a, None, root=0)
-        return None
-
-    def barrier(self):
-        if self.yielding:
-            self._settle()          # the yielding Ibarrier is the barrier
-        else:
-            self.comm.Barrier()
