@@ -387,12 +387,10 @@ class Stepper:
         f.rho_n[:n] = f.rho[:n]
         dt = self._first_stage(t_end)
         if self.integrator == "rk3":
-            self._advance(lambda: integrate.rk_stage(n, 0.0, 1.0, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
-                                                     f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
-            for s, (a, b) in enumerate(RK3[1:], start=1):
-                self.evaluate(s)
-                self._advance(lambda: integrate.rk_stage(n, a, b, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
-                                                         f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+            for s, (a, b) in enumerate(RK3):
+                if s > 0:
+                    self.evaluate(s)
+                self._advance(lambda: self._rk_stage(n, a, b, dt))
         else:
             self._symplectic_step(n, dt)
         self.t += dt
@@ -422,14 +420,19 @@ class Stepper:
             hook(self.ctx)
         self._tick("integrate", t0)
 
+    def _rk_stage(self, n, a, b, dt):
+        """u <- a u_n + b (u + dt L(u)) on the owned particles (kernels.integrate.rk_stage)."""
+        f = self.fluid
+        integrate.rk_stage(n, a, b, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                           f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)
+
     def _symplectic_step(self, n, dt):
         """``time.integrator = "symplectic"`` (beyond the paper): a predictor
         to the half step, u_n + (dt / 2) L(u_n), and a corrector from the rates
         there (kernels.integrate.symplectic_close): two force evaluations a
         step against RK3's three, second order in dt."""
         f = self.fluid
-        self._advance(lambda: integrate.rk_stage(n, 0.0, 1.0, 0.5 * dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
-                                                 f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+        self._advance(lambda: self._rk_stage(n, 0.0, 1.0, 0.5 * dt))
         self.evaluate(1)
         self._advance(lambda: integrate.symplectic_close(n, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
                                                          f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
