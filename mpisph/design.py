@@ -32,6 +32,12 @@ CFL = 0.3
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 
 
+# What the fed channels of docs/channels.md showed (2026-12-20), printed with every design
+CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 (rough and smooth), "
+                    "within 0.8 % from about 110 m at D_a 0.2, PENDING at D_a 0.1")
+CHANNEL_COST_RATIO = "fed channels on 2 ranks took 1.2 (D_a 0.2) to 1.6 (D_a 0.1) times this"
+
+
 def cost(d, length_m):
     """Particles, simulated time, dt, steps and hours (1 core, 2 ranks) of the
     designed channel of length L: :func:`mpisph.cost.estimate` of its scene."""
@@ -103,9 +109,10 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         f"Manning bed    n_in = {d['manning_in']:.4g} (the target's n; mpisph.effects.manning: tau_b = rho g n^2 "
         f"|U| U / H^(1/3) per unit bed length, whatever the band next to the bed holds)"
         + ("  <- the written scene" if model == "manning" else ""),
-        f"  in channels  the one fed channel measured far enough (D_a 0.2) reached its n about 300 H below "
-        f"the inlet ({300 * d['depth']:.0f} m here): read n further down, once it holds over successive "
-        f"windows (scripts/channels.py --trend; docs/channels.md)",
+        f"  in channels  a fed channel flows at its n only where its velocity profile has developed and 30 m "
+        f"or more above the outlet (docs/channels.md, fed 18 % below normal depth): {CHANNEL_READINGS}; "
+        f"here D_a = {d['d_a']:.3g}.  Read n there (scripts/channels.py: push and release near 0, --trend "
+        f"steady) and make the channel that much longer than the reach you study",
         f"paper's wall   C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
         f"E31 (the paper's relation, C_e = {d['c_e']:g}) gives {d['c_rough_e31']:.4g}"
         + ("  <- the written scene (--model paper)" if model == "paper" else ""),
@@ -119,7 +126,8 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         c = cost(d, length)
         lines.append(f"cost {length:6.0f} m  {c['particles']:.3g} particles, {c['t_end']:.0f} s simulated "
                      f"(2 L/V), {c['steps']:.3g} steps: about {c['hours']:.3g} h on 1 core, "
-                     f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same)")
+                     f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same; "
+                     f"{CHANNEL_COST_RATIO})")
     w = warnings(d, model)
     lines += [f"warning        {x}" for x in w] or ["warnings       none"]
     return "\n".join(lines)
