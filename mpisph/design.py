@@ -36,7 +36,7 @@ SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 (rough and smooth), "
                     "within 0.8 % from about 110 m at D_a 0.2, and at D_a 0.1 within 0.5 % over 100-270 m as "
                     "a 40 s mean, with long waves of 8-12 % in depth passing (none run at D_a 0.07 yet)")
-CHANNEL_COST_RATIO = "fed channels on 2 ranks took 1.2 (D_a 0.2) to 1.6 (D_a 0.1) times this"
+CHANNEL_COST_RATIO = "fed channels on 2 ranks alone took 1.2 (D_a 0.2) to 1.9 (D_a 0.1, full) times this"
 
 
 def cost(d, length_m):
