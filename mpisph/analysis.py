@@ -36,10 +36,10 @@ def read(path):
     """Datasets and scene of a profiles file, the valid records only (mpisph.readers.profiles)."""
     try:
         out = readers.profiles(path)
-        if "density" not in out:              # the analysis needs it (files since 2026-12-17)
-            raise KeyError("no dataset 'density'")
     except (OSError, KeyError, ValueError) as exc:
         raise AnalysisError(f"{path} is not a readable mpisph profiles file ({exc})") from None
+    if "density" not in out:                  # the analysis needs it (files since 2026-12-17)
+        raise AnalysisError(f"{path} is not a readable mpisph profiles file (no dataset 'density')")
     if out["n"] < 1:
         raise AnalysisError(f"{path} holds no records")
     return out

@@ -51,11 +51,11 @@ def read(path):
     (and momentum, density, beta where the file has them): mpisph.readers.profiles."""
     try:
         out = readers.profiles(path)
-        missing = [k for k in ("depth", "velocity", "discharge", "froude") if k not in out]
-        if missing:
-            raise KeyError(f"no dataset {missing[0]!r}")
     except (OSError, KeyError, ValueError) as exc:
         raise ProfileError(f"{path} is not a readable mpisph profiles file: {exc}") from None
+    missing = [k for k in ("depth", "velocity", "discharge", "froude") if k not in out]
+    if missing:
+        raise ProfileError(f"{path} is not a readable mpisph profiles file: no dataset {missing[0]!r}")
     if out["n"] == 0:
         raise ProfileError(f"{path} holds no records")
     return out
@@ -147,7 +147,8 @@ def momentum_release(d, window, x_a, x_b):
     """The streamwise push of the momentum flux's fall over [x_a, x_b):
     -dF/dx with F = beta rho q V, the depth integral of rho u^2 (the records'
     beta x momentum x velocity), as a fraction of the pull of gravity along
-    the bed, rho0 g H sin(theta), both over the reach.
+    the bed, rho0 g H sin(theta), both over the reach: E7's balance of a
+    reach whose momentum flux changes along it.
 
     A velocity profile that flattens downstream (beta falling) hands momentum
     to the flow, which the bed must take on top of the pull, as it does the

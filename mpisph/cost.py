@@ -13,7 +13,7 @@ h/dx the rate scales as (h_ref / h)^2, the pair count's dependence.
 import math
 
 from . import geometry
-from .kernels.integrate import EVALUATIONS
+from .kernels.integrate import STAGE_WEIGHTS
 
 # (kernel, h/dx) -> particle-steps/s on 1 core (1 rank x 1 thread), and the
 # 2 ranks x 1 thread speed-up over it (the lower of the Gaussian's two): the
@@ -49,7 +49,7 @@ def estimate(scene):
     steps = int(math.ceil(scene.time.end_s / dt))
     rate = rate_1core(p.kernel, p.h_over_dx)
     # the rates are of RK3 steps (3 force evaluations); another integrator's step costs in proportion
-    seconds = float(n_fluid) * steps / rate * EVALUATIONS[scene.time.integrator] / EVALUATIONS["rk3"]
+    seconds = float(n_fluid) * steps / rate * len(STAGE_WEIGHTS[scene.time.integrator]) / len(STAGE_WEIGHTS["rk3"])
     return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
                 memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0, particle_steps=float(n_fluid) * steps,
                 rate_1core=rate, est_seconds_1core=seconds, est_seconds_2ranks=seconds / SPEEDUP_2RANKS)

@@ -2,9 +2,10 @@
 
 Every file mpisph writes stores its scene as the root attribute ``scene_json``.
 ``snapshots.h5`` holds one group ``snap_NNNNN`` per snapshot, oldest first,
-with one dataset per particle field and the attribute ``time_s``.  The
-profiles file has its own reader, :func:`mpisph.channel.read`.  Each
-function opens and closes its file; a file that is not mpisph's raises
+with one dataset per particle field and the attribute ``time_s``.
+``profiles.h5`` is read by :func:`profiles` (mpisph.channel.read and
+mpisph.analysis.read add their checks and messages).  Each function opens
+and closes its file; a file that is not mpisph's raises
 OSError or KeyError, for the caller to turn into its own message.
 """
 import json

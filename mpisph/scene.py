@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .effects import EFFECTS, sections as effect_sections
-from .kernels.integrate import EVALUATIONS
+from .kernels.integrate import STAGE_WEIGHTS
 from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401  (re-exported)
 
 
@@ -219,7 +219,7 @@ Scene = dataclasses.make_dataclass(
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
 KERNEL_NAMES = ("gaussian", "wendland_c2")
-INTEGRATOR_NAMES = tuple(EVALUATIONS)            # time.integrator (kernels.integrate)
+INTEGRATOR_NAMES = tuple(STAGE_WEIGHTS)          # time.integrator (kernels.integrate)
 FRICTION_COUNTS = ("particle", "pair")
 
 

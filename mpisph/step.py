@@ -47,7 +47,7 @@ import time
 import numpy as np
 
 from . import guard
-from .effects.base import RK3_WEIGHTS, Effect
+from .effects.base import Effect
 from .kernels import grid as kgrid
 from .kernels import integrate
 from .kernels import neighbours
@@ -58,9 +58,6 @@ LIST_REUSE = os.environ.get("MPISPH_LIST_REUSE", "1") not in ("", "0")
 
 # Shu-Osher TVD RK3: u <- a u_n + b (u + dt L(u)), u_n the step's start
 RK3 = ((0.0, 1.0), (0.75, 0.25), (1.0 / 3.0, 2.0 / 3.0))
-# time.integrator -> the weights of its stages' rates in the momentum update (the wall tallies use them);
-# "symplectic" is beyond the paper, an option (Stepper._symplectic_step)
-STAGE_WEIGHTS = {"rk3": RK3_WEIGHTS, "symplectic": (0.0, 1.0)}
 
 
 class Grid:
@@ -102,7 +99,7 @@ class Stepper:
         self.c_s = scene.c_s
         self.cfl, self.force_coef = scene.time.cfl, scene.time.force_coef
         self.integrator = scene.time.integrator
-        self.stage_weights = STAGE_WEIGHTS[self.integrator]
+        self.stage_weights = integrate.STAGE_WEIGHTS[self.integrator]
         self.dt_max = scene.time.dt_max_s
         self.radius = max([e.radius() for e in effects] + [0.0])
         # fields read from neighbours: the union over the active effects
@@ -390,7 +387,7 @@ class Stepper:
             for s, (a, b) in enumerate(RK3):
                 if s > 0:
                     self.evaluate(s)
-                self._advance(lambda: self._rk_stage(n, a, b, dt))
+                self._advance(self._rk_stage, n, a, b, dt)
         else:
             self._symplectic_step(n, dt)
         self.t += dt
@@ -412,10 +409,10 @@ class Stepper:
         self._tick("dt", t0)
         return dt
 
-    def _advance(self, update):
-        """One stage's update of the owned particles, then the effects' constraints."""
+    def _advance(self, update, *args):
+        """One stage's update of the owned particles, ``update(*args)``, then the effects' constraints."""
         t0 = time.perf_counter()
-        update()
+        update(*args)
         for hook in self.constrain_hooks:
             hook(self.ctx)
         self._tick("integrate", t0)
@@ -432,7 +429,7 @@ class Stepper:
         there (kernels.integrate.symplectic_close): two force evaluations a
         step against RK3's three, second order in dt."""
         f = self.fluid
-        self._advance(lambda: self._rk_stage(n, 0.0, 1.0, 0.5 * dt))
+        self._advance(self._rk_stage, n, 0.0, 1.0, 0.5 * dt)
         self.evaluate(1)
-        self._advance(lambda: integrate.symplectic_close(n, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
-                                                         f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho))
+        self._advance(integrate.symplectic_close, n, dt, f.x_n, f.y_n, f.vx_n, f.vy_n, f.rho_n,
+                      f.x, f.y, f.vx, f.vy, f.rho, f.ax, f.ay, f.drho)

@@ -8,10 +8,9 @@ class Effect:
     reads_walls = False  # needs the wall particles near slab faces
     # effects this one needs in the scene, with why: the scene is refused without them (scene.validate)
     requires = {}
-    # its own TOML section: a dataclass of keys (mpisph.params.bounded for their bounds), None when it has
-    # none; the section is named ``section``, or else the effect's name (effects.registry)
+    # its own TOML section, named as the effect: a dataclass of keys (mpisph.params.bounded for their
+    # bounds), None when it has none (effects.registry)
     Params = None
-    section = ""
 
     @classmethod
     def check(cls, scene, path):
@@ -111,8 +110,6 @@ def _plain(v):
     return [float(a) for a in v] if isinstance(v, (list, tuple)) else v
 
 
-# Butcher weights of the Shu-Osher RK3 stages: u(t + dt) = u + dt (L0 + L1 + 4 L2) / 6
-RK3_WEIGHTS = (1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0)
 
 
 class ForceTally:
@@ -138,9 +135,9 @@ class ForceTally:
                 f"{prefix}_impulse_x_N_s_m": float(s[2]), f"{prefix}_impulse_y_N_s_m": float(s[3]),
                 f"{prefix}_particles": int(s[4])}
 
-    def close_step(self, dt, weights=RK3_WEIGHTS):
+    def close_step(self, dt, weights):
         """Add the step's impulse: dt times the stage forces, weighted as the
-        integrator weighs the stage rates in the momentum (Stepper.stage_weights)."""
+        integrator weighs the stage rates in the momentum (kernels.integrate.STAGE_WEIGHTS)."""
         if len(self.stage) == len(weights):
             for w, (fx, fy) in zip(weights, self.stage):
                 self.impulse[0] += dt * w * fx

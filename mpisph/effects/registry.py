@@ -3,8 +3,7 @@
 Each effect module decorates its class with :func:`register`; importing
 ``mpisph.effects`` imports every module of the package, so a new effect is
 one new file.  An effect that has parameters of its own declares them as a
-dataclass, ``Params`` (its TOML section, named ``section`` or else the
-effect's name), beside its code; ``mpisph.scene`` makes each such section a
+dataclass, ``Params`` (its TOML section, named as the effect), beside its code; ``mpisph.scene`` makes each such section a
 field of the Scene and checks its declared bounds where the scene names the
 effect.
 """
@@ -21,11 +20,7 @@ def register(cls):
     return cls
 
 
-def section_of(cls):
-    """The TOML section of an effect class with parameters, else None."""
-    return (cls.section or cls.name) if cls.Params is not None else None
-
-
 def sections():
-    """{section: (parameter dataclass, effect name)} of the registered effects that own one."""
-    return {section_of(cls): (cls.Params, cls.name) for cls in EFFECTS.values() if cls.Params is not None}
+    """{section: (parameter dataclass, effect name)} of the registered effects that own one
+    (the section is named as its effect)."""
+    return {cls.name: (cls.Params, cls.name) for cls in EFFECTS.values() if cls.Params is not None}

@@ -60,9 +60,11 @@ def tait_density(p, rho0, b, gamma):
     return rho0 * (1.0 + p / b) ** (1.0 / gamma)
 
 
-# time.integrator -> force evaluations a step: "rk3" is the paper's; "symplectic" (beyond the paper) is
-# the predictor-corrector of symplectic_close; mpisph.cost prices a step by them
-EVALUATIONS = {"rk3": 3, "symplectic": 2}
+# time.integrator -> the weights of its stages' rates in the step's momentum update, one per force
+# evaluation: "rk3" is the paper's Shu-Osher RK3 (u(t + dt) = u + dt (L0 + L1 + 4 L2) / 6); "symplectic"
+# (beyond the paper) the predictor-corrector of symplectic_close.  The wall tallies weigh their stage
+# forces by them, and mpisph.cost prices a step by their number.
+STAGE_WEIGHTS = {"rk3": (1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0), "symplectic": (0.0, 1.0)}
 
 
 @pjit
