@@ -10,6 +10,8 @@ and ``mpisph calibrate``).  numpy over mpisph.readers.
    (E8), k_s (E12), v* (E10), D_a (E13).
 3. The vertical profile at the profile station(s) inside the reach, averaged
    over the window: a and b of E19 by least squares on v = a ln(z/k_s) + b,
+   z measured from the water's volume bed (``datum = "volume"``, below) or
+   from the wall row (``"wall"``, the figures before 2026-12-20),
    C_e by E24 with the scene's C_rough, and the eddy viscosity: the
    parabola of E22 and the one measured from the profile's own gradient,
    nu_t = g S0 (H - z) / (dv/dz) (E20, E21).
@@ -104,8 +106,21 @@ def fit_log_law(z, u, ks):
     return float(a), float(b), float(np.sqrt(np.mean((A @ [a, b] - u) ** 2)))
 
 
-def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
-    """The uniform-flow figures of a run, as a dict (see the module doc)."""
+DATUMS = ("volume", "wall")
+
+
+def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9), datum="volume"):
+    """The uniform-flow figures of a run, as a dict (see the module doc).
+
+    ``datum``, the height z = 0 of E19-E23: "volume", the bottom of the
+    water column whose depth is H (the station's surface minus its volume
+    depth, median over the reach and the window), or "wall", the profiles'
+    bed_y (the wall row).  E20-E21 take the stress at height z as the
+    weight of the water above it, rho g S0 (H - z), and E22's parabola
+    vanishes at z = H: both hold with z = H at the free surface, which only
+    the volume datum gives.  The profile reports the other datum's a/v* too."""
+    if datum not in DATUMS:
+        raise ValueError(f"datum must be one of {DATUMS}, not {datum!r}")
     d = read(path)
     sc = d["scene"]
     s0, g = slope_and_g(sc)
@@ -142,7 +157,7 @@ def analyse(path, window=0.25, tol_time=0.02, tol_x=0.02, fit_z=(0.0, 0.9)):
                depth_time_range=float(np.max(np.ptp(depth[:, a_:b_], 0)) / H),
                velocity_x_range=float(np.ptp(np.nanmean(vel[:, a_:b_], 0)) / V))
     out["bed"] = bed_shear(d, sc, rec, s0, g) if periodic else None
-    out["profile"] = vertical_profile(d, sc, rec, out, fit_z, s0, g)
+    out["profile"] = vertical_profile(d, sc, rec, out, fit_z, s0, g, datum, (a_, b_))
     return out
 
 
@@ -164,36 +179,65 @@ def _steady_reach(path, d, rec, depth, disch, window, tol_time):
     return 0, depth.shape[1]
 
 
-def vertical_profile(d, sc, rec, out, fit_z, s0, g):
+def volume_bed(d, rec, stations):
+    """Height (m above the profiles' bed_y) of the bottom of the water column
+    whose depth is the volume depth: surface - depth, the median over the
+    ``stations`` slice and the records ``rec``; 0 where a file has no surface."""
+    if "surface" not in d:
+        return 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        z = np.nanmedian((d["surface"][rec] - d["depth"][rec])[:, stations])
+    return float(z) if np.isfinite(z) else 0.0
+
+
+def vertical_profile(d, sc, rec, out, fit_z, s0, g, datum="volume", reach=None):
     """The first vertical profile inside the reach [out x0, x1]: the window's
-    mean u(z), its log-law fit (E19-E23) and eddy viscosities; None if none."""
+    mean u(z), its log-law fit (E19-E23) with z from ``datum`` (see
+    :func:`analyse`) and eddy viscosities; None if none."""
     H, dx = out["depth"], out["dx"]
+    z_bed = volume_bed(d, rec, slice(*reach) if reach else slice(None))
+    shift = {"volume": z_bed, "wall": 0.0}
     for vp in d["vertical"]:
         if not out["x0"] <= vp["x"] <= out["x1"]:
             continue
         with warnings.catch_warnings():                 # empty layers above the surface
             warnings.simplefilter("ignore", RuntimeWarning)
             u = np.nanmean(vp["u"][rec], 0)
-            z = np.nanmean(vp["z_mean"][rec], 0) if vp["z_mean"] is not None else vp["z"]
-        ok = np.isfinite(u) & np.isfinite(z) & (z > fit_z[0] * H) & (z < fit_z[1] * H)
-        if ok.sum() < 2:
+            z_wall = np.nanmean(vp["z_mean"][rec], 0) if vp["z_mean"] is not None else vp["z"]
+        fits = {}
+        for name, dz in shift.items():
+            z = z_wall - dz
+            ok = np.isfinite(u) & np.isfinite(z) & (z > fit_z[0] * H) & (z < fit_z[1] * H)
+            fits[name] = (z, ok, fit_log_law(z[ok], u[ok], out["ks"]) if ok.sum() >= 2 else None)
+        z, ok, fit = fits[datum]
+        if fit is None:
             continue
-        ks = out["ks"]
-        a, b, rms = fit_log_law(z[ok], u[ok], ks)
-        r0 = sc["walls"].get("r0_over_dx", 1.0) * dx
-        c_e = cal.effective_coefficient(out["c_rough"], H, s0, a, b, ks, r0, g) if out["c_rough"] > 0 else math.nan
-        with np.errstate(invalid="ignore", divide="ignore"):
-            dudz = np.gradient(u[ok], z[ok]) if ok.sum() >= 3 else np.full(ok.sum(), np.nan)
-            nu_measured = g * s0 * (H - z[ok]) / dudz
-        prof = dict(x=vp["x"], z=z[ok].tolist(), u=u[ok].tolist(), a=a, b=b, rms=rms,
-                    a_over_u_star=a / out["u_star"], c_e=float(c_e),
-                    nu_e22=cal.eddy_viscosity(z[ok], H, s0, a, g).tolist(),
-                    nu_measured=nu_measured.tolist(),
-                    nu_log_law=(cal.KAPPA * out["u_star"] * z[ok] * (1 - z[ok] / H)).tolist(),
-                    u_log_law=(out["u_star"] * (np.log(z[ok] / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
-        prof.update(viscous_regime(sc, z[ok], nu_measured, H))
+        a, b, rms = fit
+        other = fits["wall" if datum == "volume" else "volume"][2]
+        prof = dict(x=vp["x"], datum=datum, z_bed=z_bed, z=z[ok].tolist(), u=u[ok].tolist(), a=a, b=b, rms=rms,
+                    a_over_u_star=a / out["u_star"],
+                    a_over_u_star_other=other[0] / out["u_star"] if other else math.nan)
+        prof.update(log_law_terms(sc, out, z[ok], u[ok], a, b, s0, g))
         return prof
     return None
+
+
+def log_law_terms(sc, out, z, u, a, b, s0, g):
+    """E24's C_e, the eddy viscosities (E20-E22, measured and of the log law)
+    and the viscous regime, for a profile u(z) fitted by a, b (E19)."""
+    H, ks = out["depth"], out["ks"]
+    r0 = sc["walls"].get("r0_over_dx", 1.0) * out["dx"]
+    c_e = cal.effective_coefficient(out["c_rough"], H, s0, a, b, ks, r0, g) if out["c_rough"] > 0 else math.nan
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dudz = np.gradient(u, z) if len(z) >= 3 else np.full(len(z), np.nan)
+        nu_measured = g * s0 * (H - z) / dudz
+    terms = dict(c_e=float(c_e), nu_e22=cal.eddy_viscosity(z, H, s0, a, g).tolist(),
+                 nu_measured=nu_measured.tolist(),
+                 nu_log_law=(cal.KAPPA * out["u_star"] * z * (1 - z / H)).tolist(),
+                 u_log_law=(out["u_star"] * (np.log(z / ks) / cal.KAPPA + cal.LOG_LAW_B)).tolist())
+    terms.update(viscous_regime(sc, z, nu_measured, H))
+    return terms
 
 
 def viscous_regime(sc, z, nu_measured, H):
@@ -275,6 +319,9 @@ def text(r):
         lines.append(f"log law E19    at x = {p['x']:g} m: a = {p['a']:.4g} m/s, b = {p['b']:.4g} m/s "
                      f"(rms {p['rms']:.3g} m/s over {len(p['z'])} layers), a/v* = {p['a_over_u_star']:.3g} "
                      f"(theory 1/kappa = 2.5), C_e = {p['c_e']:.3g} (E24, E25)")
+        other = "wall" if p["datum"] == "volume" else "volume"
+        lines.append(f"               z from the {p['datum']} datum ({p['z_bed']:.3g} m above the wall row for "
+                     f"the volume bed); from the {other} datum a/v* = {p['a_over_u_star_other']:.3g}")
         if math.isfinite(p.get("nu_ratio", math.nan)):
             lines.append(f"eddy viscosity at mid-depth (0.2-0.8 H) {p['nu_ratio']:.3g} x alpha c_s h / 16 = "
                          f"{p['nu_artificial']:.3g} m^2/s, E4's own (near 1: the artificial viscosity alone)")

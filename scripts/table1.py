@@ -21,7 +21,10 @@ Writes a CSV and a Markdown table (H, V, n simulated against the paper, with
 relative errors, the friction wall's share of the bed shear and E7's ratio
 from the wall impulses (mpisph.analysis.bed_shear), and the run cost), and a figure of n against D_a grouped by
 C_rough, the simulated points over the paper's (like the paper's Figures 5
-and 9); for Table 2, a/v* against D_a per alpha (Figure 7).
+and 9); for Table 2, a/v* against D_a per alpha (Figure 7).  a/v* is the E19
+fit with z from the water's volume bed (mpisph.analysis.analyse); the CSV's
+``a_over_u_star_wall`` has z from the wall row, the datum of the tables before
+2026-12-20.
 """
 import argparse
 import csv
@@ -165,6 +168,7 @@ def main(argv=None):
             r.update(H_reach=res["depth"], V_sim=res["velocity"], V_paper=v_paper, n_sim=n_sim, n_paper=n_paper,
                      n_err=n_sim / n_paper - 1, H_sim=h_sim, H_err=h_sim / row["depth_m"] - 1,
                      a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan),
+                     a_over_u_star_wall=(res["profile"] or {}).get("a_over_u_star_other", math.nan),
                      a_over_u_star_paper=ref.paper_a_over_u_star(row),
                      friction_share=(res["bed"] or {}).get("friction_share", math.nan),
                      e7=(res["bed"] or {}).get("e7", math.nan))
@@ -199,7 +203,8 @@ def summarise(results):
 
 def write_outputs(results, a):
     keys = ["row", "c_rough", "q", "alpha", "d_a", "H_paper", "H_reach", "H_sim", "H_err", "V_paper", "V_sim",
-            "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "friction_share", "e7", "wall_s", "error"]
+            "n_paper", "n_sim", "n_err", "a_over_u_star_paper", "a_over_u_star", "a_over_u_star_wall", "friction_share",
+            "e7", "wall_s", "error"]
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.DictWriter(fh, keys, extrasaction="ignore")

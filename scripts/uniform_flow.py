@@ -28,6 +28,9 @@ def main(argv=None):
     ap.add_argument("--tol-x", type=float, default=0.02, help="allowed relative range along x")
     ap.add_argument("--fit-z", type=float, nargs=2, default=(0.0, 0.9), metavar=("LO", "HI"),
                     help="fit E19 over LO H < z < HI H")
+    ap.add_argument("--datum", choices=("volume", "wall"), default="volume",
+                    help="z = 0 of the log-law fit (E19-E23): the water's volume bed (surface - depth), "
+                    "or the wall row (the figures before 2026-12-20); mpisph.analysis.analyse says why")
     ap.add_argument("--png", help="draw the vertical profiles (velocity, eddy viscosity)")
     ap.add_argument("--json", help="write the figures as JSON")
     a = ap.parse_args(argv)
@@ -35,7 +38,7 @@ def main(argv=None):
         sys.stderr.write(f"uniform_flow.py: error: --window must lie in (0, 1] (got {a.window})\n")
         return 2
     try:
-        r = analyse(a.profiles, a.window, a.tol_time, a.tol_x, tuple(a.fit_z))
+        r = analyse(a.profiles, a.window, a.tol_time, a.tol_x, tuple(a.fit_z), a.datum)
         print(text(r))
         if a.png:
             plot(r, a.png)

@@ -27,9 +27,11 @@ def scene():
             "particles": {"dx_m": DX}, "walls": {"c_rough": 0.004, "r0_over_dx": 1.0}}
 
 
-def write_profiles(path, noise=0.002, growth=0.0, u_noise=0.001, seed=1):
+def write_profiles(path, noise=0.002, growth=0.0, u_noise=0.001, seed=1, bed=0.0):
     """100 m of stations every 0.5 m, 40 records; depth H on [X0, X1) with
-    relative noise, decreasing upstream and drifting downstream."""
+    relative noise, decreasing upstream and drifting downstream.  The water's
+    volume bed lies ``bed`` m above the wall row (profiles' z and surface are
+    measured from the wall row; the log law holds from the volume bed)."""
     rng = np.random.default_rng(seed)
     x = np.arange(0.25, 100.0, 0.5)
     t = np.arange(40) * 1.0
@@ -51,13 +53,14 @@ def write_profiles(path, noise=0.002, growth=0.0, u_noise=0.001, seed=1):
         h.attrs["scene_json"] = json.dumps(scene())
         h["x"], h["time"] = x, t
         for k, v in (("depth", depth), ("velocity", vel), ("discharge", disch), ("momentum", 1000 * disch),
-                     ("density", np.full_like(depth, 1000.4)), ("surface", depth), ("froude", vel / np.sqrt(G * depth))):
+                     ("density", np.full_like(depth, 1000.4)), ("surface", depth + bed),
+                     ("froude", vel / np.sqrt(G * depth))):
             h[k] = v
         g = h.create_group("vertical/0")
         g.attrs["x_m"] = 50.0
-        g["z"] = zc
+        g["z"] = zc + bed
         g["u"] = np.tile(u * (1 + u_noise * rng.standard_normal(len(u))), (len(t), 1))
-        g["z_mean"] = np.tile(zm, (len(t), 1))
+        g["z_mean"] = np.tile(zm + bed, (len(t), 1))
     return dict(n=n, ks=ks, b=b)
 
 
@@ -87,6 +90,24 @@ def test_log_law_fit_recovers_a_and_b(tmp_path):
     # (central differences: second-order error (dz/z)^2 / 3 near the bed)
     z = np.array(p["z"])[3:-1]
     assert np.allclose(np.array(p["nu_measured"])[3:-1], cal.eddy_viscosity(z, H, S0, A), rtol=0.03)
+
+
+def test_log_law_datum_is_the_volume_bed(tmp_path):
+    # the profile is a log law from the bottom of the water column whose depth
+    # is H, 0.05 m above the wall row: the volume datum finds that bed and
+    # recovers a; the wall datum reads the same layers 0.05 m too high and
+    # does not (a/v* off by more than 10 %), so the datum is not a no-op
+    truth = write_profiles(tmp_path / "p.h5", noise=0.0, u_noise=0.0, bed=0.05)
+    p = analysis.analyse(tmp_path / "p.h5")["profile"]
+    assert p["datum"] == "volume" and p["z_bed"] == pytest.approx(0.05, abs=1e-9)
+    assert p["a"] == pytest.approx(A, rel=5e-3) and p["b"] == pytest.approx(truth["b"], rel=5e-3)
+    u_star = math.sqrt(G * H * S0)
+    assert abs(p["a_over_u_star_other"] / (A / u_star) - 1) > 0.1
+    w = analysis.analyse(tmp_path / "p.h5", datum="wall")["profile"]
+    assert w["a_over_u_star"] == pytest.approx(p["a_over_u_star_other"], rel=1e-12)
+    assert w["a_over_u_star_other"] == pytest.approx(p["a_over_u_star"], rel=1e-12)
+    with pytest.raises(ValueError, match="datum"):
+        analysis.analyse(tmp_path / "p.h5", datum="bed")
 
 
 def test_tolerances_decide_the_reach(tmp_path):
