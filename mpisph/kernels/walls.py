@@ -6,7 +6,7 @@ the same wall neighbours (the step's fluid-wall list, kernels.neighbours):
 """
 import math
 
-from ..jit import pjit, prange
+from ..jit import jit, pjit, prange
 from . import smoothing
 
 
@@ -56,34 +56,48 @@ def wall_forces(near, n_near, start, wnbr, x, y, vx, vy, wx, wy, wnx, wny, mass,
                 continue
             cnt += 1
             if lj:
-                r = math.sqrt(r2)
-                if r < tiny:
-                    ux = wnx[j]
-                    uy = wny[j]
-                else:
-                    ux = x_ij / r
-                    uy = y_ij / r
-                re = r if r > r_floor else r_floor
-                q = r0 / re
-                mag = d0 * (q ** p1 - q ** p2) / re
-                s_ax += mag * ux
-                s_ay += mag * uy
+                f_x, f_y = lennard_jones_pair(x_ij, y_ij, r2, wnx[j], wny[j], r0, d0, p1, p2, r_floor, tiny)
+                s_ax += f_x
+                s_ay += f_y
         ax[i] += s_ax
         ay[i] += s_ay
         lj_x += mass[i] * s_ax
         lj_y += mass[i] * s_ay
         if friction and cnt > 0:
-            speed = math.sqrt(vx[i] * vx[i] + vy[i] * vy[i])
-            # E17: |a_f| = C_rough |v|^2 / r0, against v
-            k_i = k_f * cnt if per_pair else k_f
-            f_x = -k_i * speed * vx[i]
-            f_y = -k_i * speed * vy[i]
+            f_x, f_y = friction_acceleration(vx[i], vy[i], k_f * cnt if per_pair else k_f)
             ax[i] += f_x
             ay[i] += f_y
             fr_x += mass[i] * f_x
             fr_y += mass[i] * f_y
             touching += 1
     return lj_x, lj_y, fr_x, fr_y, touching
+
+
+@jit
+def lennard_jones_pair(x_ij, y_ij, r2, nx, ny, r0, d0, p1, p2, r_floor, tiny):
+    """E6's acceleration on a fluid particle from one wall particle at
+    (-x_ij, -y_ij) from it (r2 = r^2 < r0^2), with the guards of
+    :func:`wall_forces`: r floored at ``r_floor``, and the wall's normal
+    (nx, ny) as the direction where r < ``tiny``."""
+    r = math.sqrt(r2)
+    if r < tiny:
+        ux = nx
+        uy = ny
+    else:
+        ux = x_ij / r
+        uy = y_ij / r
+    re = r if r > r_floor else r_floor
+    q = r0 / re
+    mag = d0 * (q ** p1 - q ** p2) / re
+    return mag * ux, mag * uy
+
+
+@jit
+def friction_acceleration(vx, vy, k):
+    """E17: |a_f| = C_rough |v|^2 / r0 against v, with k = C_rough / r0 (times
+    the wall particles counted, when per pair)."""
+    speed = math.sqrt(vx * vx + vy * vy)
+    return -k * speed * vx, -k * speed * vy
 
 
 @pjit
