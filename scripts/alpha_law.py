@@ -100,11 +100,13 @@ def experiment(folder):
     scene = readers.scene_of(folder / "profiles.h5")
     dx, H, us, ks = res["dx"], res["depth"], res["u_star"], res["ks"]
     r0 = scene["walls"].get("r0_over_dx", 1.0) * dx
-    # the row's q: the last field of scripts/table1.py's folder name (row_[alpha_]C_rough_q)
+    # the row's C_rough and q: the last fields of scripts/table1.py's folder name (row_[alpha_]C_rough_q;
+    # a reach with the Manning bed has no C_rough of its own, but is still that row)
     out = dict(run=f"{folder.parent.name}/{folder.name}", alpha=res["alpha"], c_rough=res["c_rough"],
-               q=float(folder.name.split("_")[-1]),
+               row_c_rough=float(folder.name.split("_")[-2]), q=float(folder.name.split("_")[-1]),
                c_s_default=10.0 * scene["physics"]["max_speed_m_s"],
-               effects="+".join(e for e in scene["effects"] if e in ("density_filter", "hydrostatic_reinit")) or "-",
+               effects="+".join(e for e in scene["effects"]
+                                if e in ("density_filter", "hydrostatic_reinit", "manning_friction")) or "-",
                c_s=sound_speed_of(scene),
                h_over_dx=scene["particles"]["h_over_dx"], count=scene["walls"].get("friction_count", "particle"),
                H=H, V=res["velocity"], n=res["manning_n"], u_star=us,
@@ -126,7 +128,7 @@ def experiment(folder):
     out["layers"] = int(z.size)
     # row_C_q is a Table 1 row (whatever alpha the run used), row_alpha_C_q a Table 2 row
     table2 = len(folder.name.split("_")) == 4
-    out["n_paper"], out["a_paper"] = paper_row(out["c_rough"], out["q"], out["alpha"] if table2 else None)
+    out["n_paper"], out["a_paper"] = paper_row(out["row_c_rough"], out["q"], out["alpha"] if table2 else None)
     out["n_error"] = out["n"] / out["n_paper"] - 1.0
     return out
 
