@@ -9,7 +9,7 @@ from conftest import ROOT
 
 LIMIT = 60
 # (file, function): still over LIMIT lines, to be cut (docs/architecture.md)
-STILL_LONG = {("mpisph/kernels/walls.py", "wall_forces")}
+STILL_LONG = set()                 # none left (2026-12-20: wall_forces was the last)
 SCRIPT_IMPORTS = {("accuracy_cost", "table1"), ("reach_from_run", "table1")}
 
 
