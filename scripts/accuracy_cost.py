@@ -174,13 +174,12 @@ def reach_scene(spec):
     from mpisph import calibration as cal
     from mpisph.scene import from_dict
     import tomllib
-    sys.path.insert(0, str(ROOT / "scripts"))
-    import table1
+    from mpisph.paper_reach import reach_scene as row_reach_scene
     row = dict(REACH_ROW, alpha=spec["alpha"] if spec["alpha"] != "E30" else
                cal.alpha_for_similarity(spec["dx"] / REACH_ROW["depth_m"]))
     spec["alpha_used"] = row["alpha"]
-    text = table1.reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
-                              kernel=spec["kernel"], bed_model=spec.get("bed_model", "paper"))
+    text = row_reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
+                           kernel=spec["kernel"], bed_model=spec.get("bed_model", "paper"))
     settings = ([f"time.cfl={spec['cfl']}"] if "cfl" in spec else []) + (
         [f'time.integrator="{spec["integrator"]}"'] if "integrator" in spec else [])
     if settings:

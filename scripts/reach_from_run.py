@@ -34,8 +34,17 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import table1  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from mpisph import calibration as cal  # noqa: E402
+from mpisph import paper_reach  # noqa: E402
+
+
+def pick_row(ap, key):
+    """The Table 1 row C_rough:q (mpisph.paper_reach.pick); a bad key an argparse error."""
+    try:
+        return paper_reach.pick([key], 1)[0]
+    except ValueError as exc:
+        ap.error(f"--row: {exc}")
 
 
 def cut(path, x0, length):
@@ -82,9 +91,9 @@ def main(argv=None):
         a.length = dom["x_max_m"] - dom["x_min_m"]
         row = None
     else:
-        row = table1.pick([a.row], 1)[0]
-        text = table1.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
-                                  sound_speed_factor=a.sound_speed_factor)
+        row = pick_row(ap, a.row)
+        text = paper_reach.reach_scene(row, a.dx, design.H_OVER_DX, a.length, a.relaxations, "reach_from_run",
+                                       sound_speed_factor=a.sound_speed_factor)
     folder = Path(a.out)
     if comm.rank == 0:
         output.prepare_folder(folder, True)
@@ -102,7 +111,7 @@ def main(argv=None):
     wall = time.perf_counter() - t0
     if comm.rank == 0:
         res = analyse(folder / "profiles.h5")
-        h_sim = float(table1.cal.normal_depth(row["q_m2s"], res["manning_n"], table1.S0)) if row else math.nan
+        h_sim = float(cal.normal_depth(row["q_m2s"], res["manning_n"], paper_reach.S0)) if row else math.nan
         out = dict(checkpoint=a.checkpoint, x0=a.x0, length=a.length, jitter=a.jitter, particles=count,
                    depth=res["depth"], velocity=res["velocity"], manning_n=res["manning_n"], H_sim=h_sim,
                    a_over_u_star=(res["profile"] or {}).get("a_over_u_star", math.nan), wall_s=wall)

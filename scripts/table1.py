@@ -39,50 +39,20 @@ sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402
 from mpisph import design as des  # noqa: E402
+from mpisph import paper_reach  # noqa: E402
 from mpisph import reference as ref  # noqa: E402
+from mpisph.paper_reach import protocol, reach_scene, summarise  # noqa: E402
 from mpisph.scene import with_settings  # noqa: E402
 
 S0 = ref.PAPER_SLOPE
 
 
 def pick(keys, which):
-    """The paper's rows named by ``keys`` (C_rough:q, or alpha:C_rough:q for Table 2)."""
-    out = []
-    for key in keys:
-        parts = [float(p) for p in key.split(":")]
-        names = ref.ROW_KEYS[which]
-        if len(parts) != len(names):
-            raise SystemExit(f"table1.py: error: row {key!r}: expected {':'.join(names)}")
-        row = ref.paper_row(which, *parts)
-        if row is None:
-            raise SystemExit(f"table1.py: error: no row {key!r} in {ref.PAPER_TABLES[which]}")
-        out.append(row)
-    return out
-
-
-def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **model):
-    """The row's periodic reach; ``alpha`` overrides the row's (Table 1: 0.01),
-    ``model`` goes to design.scene_body (extra effects, sound speed factor)."""
-    alpha = row.get("alpha", 0.01) if alpha is None else alpha
-    depth, q = row["depth_m"], row["q_m2s"]
-    v = q / depth
-    n = float(cal.manning_n(depth, v, S0))
-    d = dict(q=q, n=n, slope=S0, depth=depth, velocity=v, dx=dx, d_a=dx / depth,
-             alpha=alpha, similarity=cal.similarity_number(alpha, dx / depth), c_rough=row["c_rough"],
-             manning_in=n)
-    end = relaxations * v / (2 * 9.81 * S0)
-    return des.scene_text(d, "periodic", length, name=name, end_s=end, h_over_dx=h_over_dx, **model)
-
-
-def protocol(q, length=None, relaxations=None):
-    """The reach length (m) and run length (relaxation times) of the tables'
-    runs (docs/table1.md): 8 m for q <= 2 and 4 m above, 4 relaxation times
-    and 3 from q = 20; a value given overrides its default."""
-    if length is None:
-        length = 8.0 if q <= 2 else 4.0
-    if relaxations is None:
-        relaxations = 3.0 if q >= 20 else 4.0
-    return length, relaxations
+    """mpisph.paper_reach.pick, a bad key an argparse-style exit."""
+    try:
+        return paper_reach.pick(keys, which)
+    except ValueError as exc:
+        raise SystemExit(f"table1.py: error: {exc}") from None
 
 
 def run_row(text, folder, comm, jitter_m=0.0, seed=0):
@@ -180,25 +150,6 @@ def main(argv=None):
     if comm.rank == 0:
         write_outputs(results, a)
     return 0
-
-
-def summarise(results):
-    """One line: n error first (the figure the comparison is about), then H, then a/v* against the paper's."""
-    import numpy as np
-    done = [r for r in results if "n_err" in r]
-    if not done:
-        return f"{len(results)} rows, none analysed"
-    n_err = [abs(r["n_err"]) for r in done]
-    h_err = [abs(r["H_err"]) for r in done]
-    ratio = [r["a_over_u_star"] / r["a_over_u_star_paper"] for r in done
-             if np.isfinite(r["a_over_u_star"]) and np.isfinite(r["a_over_u_star_paper"])]
-    within = sum(abs(x - 1) <= 0.3 for x in ratio)
-    line = (f"{len(results)} rows, median |n error| {100 * np.median(n_err):.1f} %, worst {100 * max(n_err):.1f} %; "
-            f"median |H error| {100 * np.median(h_err):.1f} %, worst {100 * max(h_err):.1f} %")
-    if ratio:
-        line += (f"; a/v* over the paper's: median {np.median(ratio):.2f}, "
-                 f"range {min(ratio):.2f}-{max(ratio):.2f}, {within} of {len(ratio)} within 30 %")
-    return line
 
 
 def write_outputs(results, a):

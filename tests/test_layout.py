@@ -1,7 +1,6 @@
 """The layout rules of docs/architecture.md that a test can hold: no package
 function grows past 60 lines beyond the ones still listed there (a ratchet:
-the list may only shrink), and no script imports another beyond the two
-listed."""
+the list may only shrink), and no script imports another."""
 import ast
 import re
 
@@ -10,7 +9,7 @@ from conftest import ROOT
 LIMIT = 60
 # (file, function): still over LIMIT lines, to be cut (docs/architecture.md)
 STILL_LONG = set()                 # none left (2026-12-20: wall_forces was the last)
-SCRIPT_IMPORTS = {("accuracy_cost", "table1"), ("reach_from_run", "table1")}
+SCRIPT_IMPORTS = set()             # none left (2026-12-20: the row reaches are mpisph.paper_reach)
 
 
 def long_functions():

@@ -12,6 +12,7 @@ import pytest
 
 from mpisph import design
 from mpisph import reference as ref
+from mpisph.paper_reach import pick, protocol, summarise
 from conftest import ROOT, mpirun, script
 
 
@@ -37,27 +38,38 @@ def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
 
 
 def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
-    """scripts/table1.py's summary line, on three made-up rows worked by hand:
+    """scripts/table1.py's summary line (mpisph.paper_reach.summarise), on three made-up rows worked by hand:
     |n error| 0.01, 0.03, 0.08 (median 3.0 %, worst 8.0 %), a/v* over the
     paper's 1.2, 2.0, 0.5 (median 1.20, one within 30 %); a failed row is
     counted in the rows but not in the medians."""
-    t1 = script("table1")
     rows = [dict(n_err=0.01, H_err=0.006, a_over_u_star=1.2, a_over_u_star_paper=1.0),
             dict(n_err=-0.03, H_err=-0.018, a_over_u_star=1.0, a_over_u_star_paper=0.5),
             dict(n_err=0.08, H_err=0.048, a_over_u_star=0.25, a_over_u_star_paper=0.5),
             dict(error="not steady")]
-    assert t1.summarise(rows) == ("4 rows, median |n error| 3.0 %, worst 8.0 %; median |H error| 1.8 %, worst 4.8 %; "
+    assert summarise(rows) == ("4 rows, median |n error| 3.0 %, worst 8.0 %; median |H error| 1.8 %, worst 4.8 %; "
                                   "a/v* over the paper's: median 1.20, range 0.50-2.00, 1 of 3 within 30 %")
-    assert t1.summarise([dict(error="x")]) == "1 rows, none analysed"
+    assert summarise([dict(error="x")]) == "1 rows, none analysed"
 
 
 def test_the_reach_defaults_are_the_tables_protocol():
     """Without --length / --relaxations a row runs as docs/table1.md's table
+    (mpisph.paper_reach.protocol)
     did: 8 m reaches for q <= 2 and 4 m above, 4 relaxation times, 3 from
     q = 20 (a 2 m reach of row 0.006:1 gives n 3 % higher than its 8 m
     reach: docs/table1.md, "One reach per row")."""
-    t1 = script("table1")
-    assert t1.protocol(1.0) == (8.0, 4.0) and t1.protocol(2.0) == (8.0, 4.0)
-    assert t1.protocol(5.0) == (4.0, 4.0) and t1.protocol(10.0) == (4.0, 4.0)
-    assert t1.protocol(20.0) == (4.0, 3.0) and t1.protocol(40.0) == (4.0, 3.0)
-    assert t1.protocol(2.0, 2.0, 6.0) == (2.0, 6.0)
+    assert protocol(1.0) == (8.0, 4.0) and protocol(2.0) == (8.0, 4.0)
+    assert protocol(5.0) == (4.0, 4.0) and protocol(10.0) == (4.0, 4.0)
+    assert protocol(20.0) == (4.0, 3.0) and protocol(40.0) == (4.0, 3.0)
+    assert protocol(2.0, 2.0, 6.0) == (2.0, 6.0)
+
+
+def test_a_bad_row_key_is_named():
+    """mpisph.paper_reach.pick names the key that is malformed or has no row
+    (scripts/table1.py and reach_from_run.py turn it into an error exit)."""
+    assert pick(["0.004:5"], 1)[0]["depth_m"] == pytest.approx(0.999)
+    with pytest.raises(ValueError, match="'0.004:x': expected"):
+        pick(["0.004:x"], 1)
+    with pytest.raises(ValueError, match="no row '0.123:5'"):
+        pick(["0.123:5"], 1)
+    with pytest.raises(ValueError, match="expected alpha"):
+        pick(["0.004:5"], 2)
