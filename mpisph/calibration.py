@@ -177,7 +177,7 @@ def c_rough_for_n(n, depth, slope, dx, alpha, r0=None, c_e=C_E, velocity=None, g
 #     C_rough = g H S0 / (k_b (V - Delta v*)^2).
 # k_b and Delta(D_a) are properties of the calibrated model (Gaussian,
 # h = 1.5 dx, alpha = 0.01, c_s = 10 x 1.3 V, no regularisation), measured on
-# its periodic reaches, not taken from the paper: scripts/friction_balance.py
+# its periodic reaches, not taken from the paper: scripts/paper/friction_balance.py
 # measures them from docs/alpha_law.csv and docs/table1_2026-12-16.csv and checks them on
 # reaches it did not use (docs/calibrate.md).
 BAND_ROWS = 1.75                 # k_b: fluid particles within r0 of the bed, in rows

@@ -5,7 +5,7 @@ prices its 400 m and 1500 m channels by building the channel scene it would
 write and calling :func:`estimate` on it, so that the two always agree.
 
 The rates are particle-steps per second on one core, measured by
-``scripts/bench.py`` on the 100 k-particle channel (docs/performance.md
+``scripts/bench/bench.py`` on the 100 k-particle channel (docs/performance.md
 gives the run, its date and machine).  The machines are shared and noisy
 (+-25 % between runs); the figures here are that run's.  Between measured
 h/dx the rate scales as (h_ref / h)^2, the pair count's dependence.
@@ -18,7 +18,7 @@ from .kernels.integrate import STAGE_WEIGHTS
 # (kernel, h/dx) -> particle-steps/s on 1 core (1 rank x 1 thread), and the
 # 2 ranks x 1 thread speed-up over it (the lower of the Gaussian's two): the
 # medians of three runs of this tree in one run of
-#   scripts/bench.py --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --configs 1x1 2x1 --baseline --repeat 3
+#   scripts/bench/bench.py --kernels gaussian wendland_c2 --h-over-dx 1.2 1.5 --configs 1x1 2x1 --baseline --repeat 3
 RATES_1CORE = {("gaussian", 1.2): 1.263e6, ("gaussian", 1.5): 0.945e6,
                ("wendland_c2", 1.2): 2.822e6, ("wendland_c2", 1.5): 2.048e6}
 SPEEDUP_2RANKS = 1.93

@@ -160,7 +160,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
                bed_model="paper", inflow_ratio=1.0, row_speeds=None, outflow_buffer_m=0.0, reinit_every_s=0.0):
     """(TOML text, one-line description) of the designed scene, without its header.
 
-    For experiments on the model (scripts/table1.py): ``extra_effects`` are
+    For experiments on the model (scripts/paper/table1.py): ``extra_effects`` are
     appended to the effects (e.g. the density filter and the hydrostatic
     re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
     c_s = factor x max_speed (max_speed = SPEED_MARGIN x V), ``friction_count``

@@ -30,7 +30,7 @@ import numba
 NOJIT = os.environ.get("MPISPH_NOJIT", "0") not in ("", "0")
 # MPISPH_SIMD=0 compiles the pair loops as plain pjit kernels (no fast-math,
 # Python error model): they then run scalar.  For measuring what SIMD gives
-# (scripts/bench.py --levers); use a separate NUMBA_CACHE_DIR with it.
+# (scripts/bench/bench.py --levers); use a separate NUMBA_CACHE_DIR with it.
 SIMD = os.environ.get("MPISPH_SIMD", "1") not in ("", "0")
 
 

@@ -1,5 +1,5 @@
 """The paper's table rows as periodic reaches: which rows, how long, the scene
-(used by scripts/table1.py, scripts/accuracy_cost.py, scripts/reach_from_run.py).
+(used by scripts/paper/table1.py, scripts/bench/accuracy_cost.py, scripts/paper/reach_from_run.py).
 
 A row (mpisph.reference) runs as a streamwise-periodic reach with the row's
 C_rough and alpha, filled to the paper's depth, started at q / H, with the
@@ -63,7 +63,7 @@ def protocol(q, length=None, relaxations=None):
 
 
 def summarise(results):
-    """One line over the rows of scripts/table1.py (dicts with n_err, H_err,
+    """One line over the rows of scripts/paper/table1.py (dicts with n_err, H_err,
     a_over_u_star and a_over_u_star_paper, or an ``error``): the n error
     first (the figure the comparison is about), then H, then a/v* against
     the paper's.  A failed row counts in the rows, not in the medians."""

@@ -270,7 +270,7 @@ def _section(path, name, cls, table):
 def with_settings(text, settings, who="mpisph"):
     """Scene text with ``section.key=value`` settings applied (each value read
     as TOML), its comment lines kept and the settings noted after them: a
-    variant of a scene, for experiments (scripts/table1.py --set)."""
+    variant of a scene, for experiments (scripts/paper/table1.py --set)."""
     if not settings:
         return text
     import tomli_w

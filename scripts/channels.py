@@ -8,7 +8,7 @@ Each RUN is a channel's run folder (inflow, outflow, ``profiles.h5``), or
 --csv, over the window its docs name) with its scene,
 N_TARGET the Manning n it was designed for, N_REACH (optional) the n a
 periodic reach at the same coefficient and the target's normal depth gave
-(``mpisph calibrate``'s first iteration, or scripts/table1.py).  For each
+(``mpisph calibrate``'s first iteration, or scripts/paper/table1.py).  For each
 run, over the last ``--window-s`` seconds of its records (mpisph.channel):
 
 * the uniform reach: the longest reach ending ``--outlet-clearance`` (30 m)

@@ -52,10 +52,19 @@ def pytest_terminal_summary(terminalreporter):
         tr.write_line(f"  {limit / max(sec, 1e-9):7.1f}x  {sec:7.1f} s of {limit:5.0f} s  {test}  ({what})")
 
 
+def script_path(name):
+    """scripts/<name>.py, scripts/paper/<name>.py or scripts/bench/<name>.py."""
+    for folder in ("", "paper", "bench"):
+        path = ROOT / "scripts" / folder / f"{name}.py"
+        if path.exists():
+            return path
+    raise FileNotFoundError(f"no script {name}.py under {ROOT / 'scripts'}")
+
+
 def script(name):
-    """scripts/<name>.py loaded as a module (the scripts are not a package)."""
+    """A script (:func:`script_path`) loaded as a module (the scripts are not a package)."""
     import importlib.util
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(name, script_path(name))
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod

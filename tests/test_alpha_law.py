@@ -1,4 +1,4 @@
-"""scripts/alpha_law.py's reach analysis on a made-up reach whose answers are
+"""scripts/paper/alpha_law.py's reach analysis on a made-up reach whose answers are
 known: layer means, the E19 slope a and the velocity spread u'."""
 import numpy as np
 

@@ -1,4 +1,4 @@
-"""scripts/band_split.py's split of a reach's n error into the depth, the
+"""scripts/paper/band_split.py's split of a reach's n error into the depth, the
 friction band and the flow above it, on numbers worked by hand."""
 import math
 

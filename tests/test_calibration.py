@@ -150,7 +150,7 @@ def test_balance_step_keeps_the_deficit():
 
 
 def friction_balance():
-    """scripts/friction_balance.py as a module."""
+    """scripts/paper/friction_balance.py as a module."""
     from conftest import script
     return script("friction_balance")
 
@@ -213,7 +213,7 @@ def test_band_of_water_at_rest_on_a_level_bed(tmp_path):
 
 
 def test_band_constants_are_the_measured_ones():
-    """BAND_ROWS and BAND_DEFICIT are what scripts/friction_balance.py measures
+    """BAND_ROWS and BAND_DEFICIT are what scripts/paper/friction_balance.py measures
     from the run tables in docs/ (to the figures written), and the relation
     recovers the C_rough of reaches it was not fitted on better than E31: the
     medians of |C / C_run - 1| over the leave-one-out fitting reaches and over

@@ -126,7 +126,7 @@ def test_design_bad_input(args, msg):
 
 
 def test_scene_text_carries_the_kernel(tmp_path):
-    # scripts/table1.py --kernel and the reach ladders of scripts/accuracy_cost.py write the kernel
+    # scripts/paper/table1.py --kernel and the reach ladders of scripts/bench/accuracy_cost.py write the kernel
     # into the reach; the default is the calibrated Gaussian, whose scene names no kernel
     from mpisph import design as des
     d = cal.design(2.0, 0.0213, 0.01, alpha=0.01, dx=0.1)

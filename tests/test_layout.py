@@ -29,9 +29,9 @@ def test_no_new_function_over_60_lines():
 
 
 def test_scripts_import_no_other_script_beyond_the_listed():
-    names = {p.stem for p in (ROOT / "scripts").glob("*.py")}
+    names = {p.stem for p in (ROOT / "scripts").glob("**/*.py")}
     found = set()
-    for p in (ROOT / "scripts").glob("*.py"):
+    for p in (ROOT / "scripts").glob("**/*.py"):
         for m in re.finditer(r"^\s*(?:import|from)\s+(\w+)", p.read_text(), re.M):
             if m.group(1) in names and m.group(1) != p.stem:
                 found.add((p.stem, m.group(1)))

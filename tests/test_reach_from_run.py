@@ -1,4 +1,4 @@
-"""scripts/reach_from_run.py: the cut of a run's particles that starts a periodic reach."""
+"""scripts/paper/reach_from_run.py: the cut of a run's particles that starts a periodic reach."""
 import sys
 
 import h5py
@@ -6,7 +6,7 @@ import numpy as np
 
 from conftest import ROOT
 
-sys.path.insert(0, str(ROOT / "scripts"))
+sys.path.insert(0, str(ROOT / "scripts" / "paper"))
 import reach_from_run  # noqa: E402
 
 

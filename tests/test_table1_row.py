@@ -1,4 +1,4 @@
-"""One row of the paper's Table 1 reproduced on 2 ranks by scripts/table1.py
+"""One row of the paper's Table 1 reproduced on 2 ranks by scripts/paper/table1.py
 with the model parameters settled for all rows (h = 1.5 dx, d0 = 10, no
 filter; docs/table1.md).  The row C_rough = 0.006, q = 1 (paper H = 0.447 m,
 n = 0.0261) is the cheapest.  What it checks is n within 8 % of the
@@ -19,7 +19,7 @@ from conftest import ROOT, mpirun, script
 def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
     assert design.H_OVER_DX == 1.5                     # the setting this row was settled with
     out = tmp_path / "t1"
-    r = mpirun(2, [ROOT / "scripts" / "table1.py", "--rows", "0.006:1", "--length", "8", "--out", out,
+    r = mpirun(2, [ROOT / "scripts" / "paper" / "table1.py", "--rows", "0.006:1", "--length", "8", "--out", out,
                    "--csv", tmp_path / "t1.csv"], timeout=900)
     assert r.returncode == 0, r.stdout + r.stderr
     with open(tmp_path / "t1.csv") as fh:
@@ -30,7 +30,7 @@ def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
     # measured (2026-12-16): H_sim 0.4386 m against 0.447 (-1.9 %), n 0.02532 against 0.0261
     assert abs(float(row["H_err"])) <= 0.05
     assert float(row["n_sim"]) == pytest.approx(paper["manning_n"], rel=0.08)
-    # scripts/band_split.py on the same reach: the band holds the 1.67-1.79 rows
+    # scripts/paper/band_split.py on the same reach: the band holds the 1.67-1.79 rows
     # of every Table 1 row (docs/table1.md, a regression figure; the split's three
     # parts add up to the n error by construction, so their sum is not checked)
     s = script("band_split").reach(out / "row_0.006_1", last=3)
@@ -38,7 +38,7 @@ def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
 
 
 def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
-    """scripts/table1.py's summary line (mpisph.paper_reach.summarise), on three made-up rows worked by hand:
+    """scripts/paper/table1.py's summary line (mpisph.paper_reach.summarise), on three made-up rows worked by hand:
     |n error| 0.01, 0.03, 0.08 (median 3.0 %, worst 8.0 %), a/v* over the
     paper's 1.2, 2.0, 0.5 (median 1.20, one within 30 %); a failed row is
     counted in the rows but not in the medians."""
@@ -65,7 +65,7 @@ def test_the_reach_defaults_are_the_tables_protocol():
 
 def test_a_bad_row_key_is_named():
     """mpisph.paper_reach.pick names the key that is malformed or has no row
-    (scripts/table1.py and reach_from_run.py turn it into an error exit)."""
+    (scripts/paper/table1.py and reach_from_run.py turn it into an error exit)."""
     assert pick(["0.004:5"], 1)[0]["depth_m"] == pytest.approx(0.999)
     with pytest.raises(ValueError, match="'0.004:x': expected"):
         pick(["0.004:x"], 1)

@@ -1,4 +1,4 @@
-"""E4's shear viscosity, measured (scripts/shear_wave.py): a shear wave
+"""E4's shear viscosity, measured (scripts/paper/shear_wave.py): a shear wave
 v_y = U sin(k x) in a periodic slab with no walls and no gravity decays as
 exp(-nu k^2 t) (Navier-Stokes, an exact solution).  Monaghan's 2D estimate
 for his term on every pair is nu = alpha c_s h / 8; E4 acts on approaching

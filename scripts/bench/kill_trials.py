@@ -1,6 +1,6 @@
 """SIGKILL a running job at random moments and check that nothing is lost.
 
-    .venv/bin/python scripts/kill_trials.py [--trials 20] [--ranks 2 4] [--seed 0]
+    .venv/bin/python scripts/bench/kill_trials.py [--trials 20] [--ranks 2 4] [--seed 0]
         [--end-s 1.5] [--out runs/kill] [--md docs/kill_trials.md]
 
 The scene is the restart tests' 6 m channel (tests/restart/channel_restart.toml:
@@ -36,7 +36,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from mpisph import checkpoint  # noqa: E402
 from mpisph.launch import mpiexec  # noqa: E402

@@ -1,6 +1,6 @@
 """Load imbalance of a channel that fills from its inlet (benchmark, not a test).
 
-    NUMBA_NUM_THREADS=1 mpiexec -n 2 .venv/bin/python -m mpi4py scripts/bench_fill.py \\
+    NUMBA_NUM_THREADS=1 mpiexec -n 2 .venv/bin/python -m mpi4py scripts/bench/bench_fill.py \\
         cases/channel_small.toml [--t-end 10] [--every 1.0] [--no-rebalance]
 
 Runs the scene (no output files) and prints, at intervals of simulated time,
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from decomposition import slabs  # noqa: E402
 from decomposition.comm import SlabDecomposition, abort_on_error, world  # noqa: E402
 from mpisph.scene import load  # noqa: E402

@@ -1,7 +1,7 @@
 """What accuracy costs in time: ladders of settings, error against a reference
 and cost for each run, the Pareto front and the observed order of convergence.
 
-    .venv/bin/python scripts/accuracy_cost.py [--ladders dam_break still_water options]
+    .venv/bin/python scripts/bench/accuracy_cost.py [--ladders dam_break still_water options]
                                               [--out docs/accuracy_cost] [--quick]
 
 Ladders (each run is a fresh one-rank, one-thread process, so that its peak
@@ -29,7 +29,7 @@ memory is its own):
   10 s and the Manning reach of the row below, each against its own smallest
   coefficient and against the references; the RK3 rungs are the ``steps``
   ladder's;
-* ``reach``: the periodic uniform-flow reach of scripts/table1.py for the
+* ``reach``: the periodic uniform-flow reach of scripts/paper/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
   long, 4 relaxation times, with the calibrated model (Gaussian, h = 1.5 dx)
   and with Wendland C2 at h = 2 dx (the same second moment, support 4 dx
@@ -62,7 +62,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 from mpisph.design import H_OVER_DX  # noqa: E402  (the calibrated h/dx)
 G = 9.81

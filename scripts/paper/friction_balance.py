@@ -1,9 +1,9 @@
 """The calibrated model's own C_rough relation (mpisph.calibration, "the
 model's own relation"), measured and checked from the run tables in docs/.
 
-    .venv/bin/python scripts/friction_balance.py [--md FILE]
-    .venv/bin/python scripts/friction_balance.py --band RUN_DIR:X0:X1 [...] [--last 3]
-    .venv/bin/python scripts/friction_balance.py --refit
+    .venv/bin/python scripts/paper/friction_balance.py [--md FILE]
+    .venv/bin/python scripts/paper/friction_balance.py --band RUN_DIR:X0:X1 [...] [--last 3]
+    .venv/bin/python scripts/paper/friction_balance.py --refit
 
 --band reads a run's snapshots instead (any run over a straight bed at
 y = 0, a channel too; mpisph.analysis.band) and prints, per snapshot of the
@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402

@@ -1,10 +1,10 @@
 """Benchmark: particle-steps per second of the channel and the dam break (not a test).
 
-    .venv/bin/python scripts/bench.py [--cases channel dam_break] [--sizes 10000 100000]
+    .venv/bin/python scripts/bench/bench.py [--cases channel dam_break] [--sizes 10000 100000]
         [--kernels gaussian wendland_c2] [--h-over-dx 1.2 1.5] [--steps N]
         [--baseline [REV] [--repeat K]] [--configs 1x1 1x2 2x1] [--levers]
-    .venv/bin/python scripts/bench.py --memory 1000000
-    .venv/bin/python scripts/bench.py --setup 1000000 [--baseline [REV]]
+    .venv/bin/python scripts/bench/bench.py --memory 1000000
+    .venv/bin/python scripts/bench/bench.py --setup 1000000 [--baseline [REV]]
 
 Each configuration runs in a fresh worker process (``mpiexec -n 2`` for 2
 ranks) for a few steps after a warm-up: 1 rank x 1 thread, 1 rank x 2
@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # main before the vectorised pair loops, neighbour lists and the wall pass (issue 12)
 BASELINE = "fdbdbaf"
 PAIR_LOOPS = ("pressure", "artificial_viscosity", "pressure+artificial_viscosity")

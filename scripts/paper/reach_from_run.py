@@ -1,10 +1,10 @@
 """A periodic reach started from another run's particles instead of a lattice.
 
-    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/reach_from_run.py CHECKPOINT --x0 100 [--length 8]
+    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/paper/reach_from_run.py CHECKPOINT --x0 100 [--length 8]
         [--row 0.004:2] [--sound-speed-factor 10] [--relaxations 4] [--out runs/reach_from_run]
-    ... scripts/reach_from_run.py CHECKPOINT --x0 100 --scene REACH.toml
+    ... scripts/paper/reach_from_run.py CHECKPOINT --x0 100 --scene REACH.toml
 
-The reach is scripts/table1.py's for the Table 1 row (the model of
+The reach is scripts/paper/table1.py's for the Table 1 row (the model of
 docs/table1.md: its walls, friction, alpha, h/dx and run length), but its
 water is the particles of CHECKPOINT (a run over the same bed at y = 0, e.g.
 the developing channel's) with x0 <= x < x0 + length, moved to start at
@@ -34,7 +34,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from mpisph import calibration as cal  # noqa: E402
 from mpisph import paper_reach  # noqa: E402
 

@@ -1,6 +1,6 @@
 """E4's shear viscosity from a decaying shear wave (no walls, no gravity).
 
-    .venv/bin/python scripts/shear_wave.py [--alpha 0.01 0.03 0.05 0.2] [--h-over-dx 1.5] [--t-end 3]
+    .venv/bin/python scripts/paper/shear_wave.py [--alpha 0.01 0.03 0.05 0.2] [--h-over-dx 1.5] [--t-end 3]
 
 A slab 1 m long (periodic) and 1 m deep, dx = 0.05 m, c_s = 20 m/s, starts
 at rest but for v_y = U sin(k x), U = 0.05 m/s (--amplitude), k = 2 pi / L.  Navier-Stokes
@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from decomposition.comm import SlabDecomposition, world  # noqa: E402
 from mpisph.scene import from_dict  # noqa: E402

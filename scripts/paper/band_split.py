@@ -1,9 +1,9 @@
 """Where a Table 1 reach's n error comes from: the friction band, or the flow
 above it, each measured against the paper's own fitted profile (E19).
 
-    .venv/bin/python scripts/band_split.py RUN_DIR [RUN_DIR ...] [--last 3] [--md FILE]
+    .venv/bin/python scripts/paper/band_split.py RUN_DIR [RUN_DIR ...] [--last 3] [--md FILE]
 
-RUN_DIR is a row folder written by scripts/table1.py (its scene is named
+RUN_DIR is a row folder written by scripts/paper/table1.py (its scene is named
 table1_<C_rough>_<q>; profiles.h5 and snapshots.h5 are read).  For the
 reach (depth H_s, mean velocity V_s, mpisph.analysis.analyse) whose
 friction band (the fluid particles within r0 of the bed, the last
@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import analysis  # noqa: E402
@@ -69,7 +69,7 @@ def reach(folder, last):
     sc = analysis.read(folder / "profiles.h5")["scene"]
     tag = sc.get("name", "").split("_")
     if len(tag) != 3 or tag[0] != "table1":
-        raise analysis.AnalysisError(f"{folder}: scene {sc.get('name')!r} is not a Table 1 row of scripts/table1.py")
+        raise analysis.AnalysisError(f"{folder}: scene {sc.get('name')!r} is not a Table 1 row of scripts/paper/table1.py")
     r = analysis.analyse(folder / "profiles.h5")
     dom = sc["domain"]
     b = analysis.band(folder, dom["x_min_m"], dom["x_max_m"], last)

@@ -1,14 +1,14 @@
 """Experiments on why the alpha law (Table 2, E28-E29) is not reproduced:
 the figures of periodic-reach runs that tell the explanations apart.
 
-    .venv/bin/python scripts/alpha_law.py RUN_DIR [RUN_DIR ...] [--csv F] [--md F] [--png F]
-    .venv/bin/python scripts/alpha_law.py RUN_DIR [RUN_DIR ...] --layers X0 X1
+    .venv/bin/python scripts/paper/alpha_law.py RUN_DIR [RUN_DIR ...] [--csv F] [--md F] [--png F]
+    .venv/bin/python scripts/paper/alpha_law.py RUN_DIR [RUN_DIR ...] --layers X0 X1
 
 --layers prints, for any run with snapshots.h5 (a developing channel too),
 the layers of one dx above the bed over X0 <= x < X1: height, mean vx and
 particles per metre (where the friction band and the flow above it sit).
 
-Each RUN_DIR is a reach run by scripts/table1.py (profiles.h5, snapshots.h5,
+Each RUN_DIR is a reach run by scripts/paper/table1.py (profiles.h5, snapshots.h5,
 scene.toml).  Per run, over the last quarter of its records (as
 mpisph.analysis):
 
@@ -30,7 +30,7 @@ mpisph.analysis):
 effects added, c_s when it is not 10 x max speed, h/dx when it is not 1.5,
 the friction count when it is "pair", dx when it is not 0.1 m), over the paper's
 values for the runs' C_rough and q (Table 2 rows, and Table 1's at
-alpha = 0.01; n paper from E8 with the paper's H, as scripts/table1.py).
+alpha = 0.01; n paper from E8 with the paper's H, as scripts/paper/table1.py).
 
 Reads the runs' files (mpisph.readers, mpisph.analysis); runs nothing.
 """
@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import readers  # noqa: E402
@@ -100,7 +100,7 @@ def experiment(folder):
     scene = readers.scene_of(folder / "profiles.h5")
     dx, H, us, ks = res["dx"], res["depth"], res["u_star"], res["ks"]
     r0 = scene["walls"].get("r0_over_dx", 1.0) * dx
-    # the row's C_rough and q: the last fields of scripts/table1.py's folder name (row_[alpha_]C_rough_q;
+    # the row's C_rough and q: the last fields of scripts/paper/table1.py's folder name (row_[alpha_]C_rough_q;
     # a reach with the Manning bed has no C_rough of its own, but is still that row)
     out = dict(run=f"{folder.parent.name}/{folder.name}", alpha=res["alpha"], c_rough=res["c_rough"],
                row_c_rough=float(folder.name.split("_")[-2]), q=float(folder.name.split("_")[-1]),
@@ -134,7 +134,7 @@ def experiment(folder):
 
 
 def paper_row(c_rough, q, alpha=None):
-    """(n, a/v*) of the paper's row, as scripts/table1.py compares them: the
+    """(n, a/v*) of the paper's row, as scripts/paper/table1.py compares them: the
     Table 1 row of C_rough and q (alpha None), or the Table 2 row of alpha,
     C_rough and q (mpisph.reference.paper_n: E8 with the paper's H where the
     table gives no n); NaN where the paper has no such row."""
@@ -207,7 +207,7 @@ def plot(rows, png):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", help="run folders of scripts/table1.py")
+    ap.add_argument("runs", nargs="+", help="run folders of scripts/paper/table1.py")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--layers", nargs=2, type=float, metavar=("X0", "X1"),
                     help="print instead each run's layers of one dx (height, mean vx, particles per metre) "

@@ -1,9 +1,9 @@
 """Reproduce rows of the paper's Table 1 (and Table 2) with periodic reaches.
 
-    .venv/bin/python scripts/table1.py --rows 0.004:2 0.008:20 ... [--table 1|2]
+    .venv/bin/python scripts/paper/table1.py --rows 0.004:2 0.008:20 ... [--table 1|2]
         [--dx 0.1] [--h-over-dx H] [--length L] [--relaxations R] [--out runs/table1]
         [--csv docs/table1.csv] [--md docs/table1.md] [--png docs/table1.png] [--analyse-only]
-    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/table1.py ...     (each reach on 2 ranks)
+    mpiexec -n 2 .venv/bin/python -m mpi4py scripts/paper/table1.py ...     (each reach on 2 ranks)
 
 Each row (C_rough:q, as in cases/reference/table1_calibration.csv; for
 Table 2 alpha:C_rough:q) runs a streamwise-periodic reach with the row's
@@ -34,7 +34,7 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from mpisph import calibration as cal  # noqa: E402
