@@ -420,16 +420,17 @@ def _validate_time_and_output(scene, path):
         raise SceneError(path, "time.dt_min_s", f"must be > 0 and below time.dt_max_s = {t.dt_max_s} (got {t.dt_min_s})")
     # the Courant step at the scene's sound speed and expected speed
     dt0 = t.cfl * scene.h / (scene.c_s + scene.physics.max_speed_m_s)
+    if not dt0 >= t.dt_min_s:          # also a step of 0 (c_s + max speed overflowing to inf)
+        steps = f"{t.end_s / dt0:.3g}" if dt0 > 0 else "endless"
+        raise SceneError(path, "time.dt_min_s",
+                         f"the time step would be {dt0:.3g} s (cfl h / (c_s + max speed) with h = {scene.h:.3g} m, "
+                         f"c_s = {scene.c_s:.3g} m/s), below the floor {t.dt_min_s:.3g} s: the run would take "
+                         f"{steps} steps; coarsen particles.dx_m, lower physics.max_speed_m_s or "
+                         f"sound_speed_factor, or lower time.dt_min_s if this is meant")
     dt = min(t.dt_max_s, dt0)
     if not t.end_s / dt <= 1e15:
         raise SceneError(path, "time.end_s", f"the run would take {t.end_s / dt:.3g} steps of {dt:.3g} s (more "
                                              f"than 1e15): lower time.end_s")
-    if dt0 < t.dt_min_s:
-        raise SceneError(path, "time.dt_min_s",
-                         f"the time step would be {dt0:.3g} s (cfl h / (c_s + max speed) with h = {scene.h:.3g} m, "
-                         f"c_s = {scene.c_s:.3g} m/s), below the floor {t.dt_min_s:.3g} s: the run would take "
-                         f"{t.end_s / dt0:.3g} steps; coarsen particles.dx_m, lower physics.max_speed_m_s or "
-                         f"sound_speed_factor, or lower time.dt_min_s if this is meant")
     _validate_samplers(scene, path)
     o = scene.output
     allowed_fields = ("x", "y", "vx", "vy", "rho", "p", "mass", "id")

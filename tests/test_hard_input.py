@@ -253,10 +253,12 @@ def test_diagnosis_reports_an_effect_it_could_not_evaluate():
     ({"particles": {"dx_m": 10 ** 400}}, "particles.dx_m"),          # an integer no float can hold
     ({"time": {"end_s": 1e300}}, "time.end_s"),                      # more steps than any run
     ({"time": {"dt_max_s": 1e-300, "dt_min_s": 1e-301}}, "time.end_s"),
+    ({"physics": {"max_speed_m_s": 1.634266486238469e307}}, "time.dt_min_s"),   # c_s + max speed = inf, a step of 0
 ])
 def test_overflowing_values_are_bad_input(change, key):
     """Values the random mutations found to overflow in mpisph check's cost
-    estimate (OverflowError) are refused at load with the key named."""
+    estimate (OverflowError) or in the Courant step (ZeroDivisionError, found
+    2026-12-20) are refused at load with the key named."""
     d = copy.deepcopy(SCENES[0])
     for section, kv in change.items():
         d.setdefault(section, {}).update(kv)
