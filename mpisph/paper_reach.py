@@ -9,6 +9,8 @@ length (docs/table1.md).
 """
 import math
 
+import numpy as np
+
 from . import calibration as cal
 from . import design as des
 from . import reference as ref
@@ -67,7 +69,6 @@ def summarise(results):
     a_over_u_star and a_over_u_star_paper, or an ``error``): the n error
     first (the figure the comparison is about), then H, then a/v* against
     the paper's.  A failed row counts in the rows, not in the medians."""
-    import numpy as np
     done = [r for r in results if "n_err" in r]
     if not done:
         return f"{len(results)} rows, none analysed"

@@ -110,8 +110,6 @@ def _plain(v):
     return [float(a) for a in v] if isinstance(v, (list, tuple)) else v
 
 
-
-
 class ForceTally:
     """The impulse an effect gives the fluid (N s per metre of width), integrated
     with the same stage weights as the momentum, so that over a run

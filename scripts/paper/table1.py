@@ -41,10 +41,8 @@ from mpisph import calibration as cal  # noqa: E402
 from mpisph import design as des  # noqa: E402
 from mpisph import paper_reach  # noqa: E402
 from mpisph import reference as ref  # noqa: E402
-from mpisph.paper_reach import protocol, reach_scene, summarise  # noqa: E402
+from mpisph.paper_reach import S0, protocol, reach_scene, summarise  # noqa: E402
 from mpisph.scene import with_settings  # noqa: E402
-
-S0 = ref.PAPER_SLOPE
 
 
 def pick(keys, which):
