@@ -33,7 +33,7 @@ def wait_mode(comm):
     MPICH polls while it waits, and the ch4 device that Debian's MPICH is
     built with has no setting that makes a single-threaded rank give up its
     core (``MPIR_CVAR_POLLS_BEFORE_YIELD`` is read by the ch3 device only;
-    docs/performance.md has the measurements).  With more ranks on a node
+    docs/log/performance.md has the measurements).  With more ranks on a node
     than cores, a rank that spins takes the core that the rank it waits for
     needs, and every exchange waits for a time slice.  In ``"yield"`` mode
     the decomposition's messages and reductions are nonblocking requests,
@@ -55,7 +55,7 @@ def node_crowding(comm, threads):
     times ``threads`` each, against the cores its first rank may use
     (``os.sched_getaffinity``).  Collective over ``comm``; every rank gets
     the same answer.  ``workers > cores`` means numba's threads and the ranks
-    take turns on the cores (docs/testing.md measures what that costs).
+    take turns on the cores (docs/log/testing.md measures what that costs).
     """
     local = comm.Split_type(MPI.COMM_TYPE_SHARED)
     mine = (local.size * threads, len(os.sched_getaffinity(0)))

@@ -179,12 +179,12 @@ def c_rough_for_n(n, depth, slope, dx, alpha, r0=None, c_e=C_E, velocity=None, g
 # h = 1.5 dx, alpha = 0.01, c_s = 10 x 1.3 V, no regularisation), measured on
 # its periodic reaches, not taken from the paper: scripts/paper/friction_balance.py
 # measures them from docs/alpha_law.csv and docs/table1_2026-12-16.csv and checks them on
-# reaches it did not use (docs/calibrate.md).
+# reaches it did not use (docs/log/calibrate.md).
 BAND_ROWS = 1.75                 # k_b: fluid particles within r0 of the bed, in rows
 BAND_DEFICIT = (0.1370, 1.3335)   # Delta = c D_a^-p: a least-squares fit of ln Delta on ln D_a
 BAND_FIT_RANGE = {"d_a": (0.042, 0.25), "alpha": (0.001, 0.03)}   # where it was measured and checked
 # Below this D_a the relation missed most of the reaches it was checked on
-# (Table 1 rows run after the fit; docs/calibrate.md): Delta(D_a) rests on one
+# (Table 1 rows run after the fit; docs/log/calibrate.md): Delta(D_a) rests on one
 # fitting reach there.
 BAND_CHECKED_D_A_MIN = 0.06
 
@@ -227,7 +227,7 @@ def balance_step(c_rough, velocity, target_velocity, depth, slope, k_b=BAND_ROWS
 
 # The Manning bed (mpisph.effects.manning) takes the target's n as its
 # coefficient: its stress is E8's, so no relation stands between them
-# (docs/channels.md measures what the flow then gives).
+# (docs/log/channels.md measures what the flow then gives).
 MANNING_IN_OVER_N = 1.0
 
 

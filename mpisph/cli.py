@@ -76,7 +76,7 @@ def _design_parser(sub):
                         "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
     d.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
                    help="add the hydrostatic re-initialisation (literal surface) every S seconds of simulated "
-                        "time to the written scene (default 0: none; docs/channels.md measured 2 s)")
+                        "time to the written scene (default 0: none; docs/log/channels.md measured 2 s)")
     d.add_argument("--outflow-buffer", type=float, metavar="M",
                    help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
                         "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")

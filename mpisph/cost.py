@@ -5,7 +5,7 @@ prices its 400 m and 1500 m channels by building the channel scene it would
 write and calling :func:`estimate` on it, so that the two always agree.
 
 The rates are particle-steps per second on one core, measured by
-``scripts/bench/bench.py`` on the 100 k-particle channel (docs/performance.md
+``scripts/bench/bench.py`` on the 100 k-particle channel (docs/log/performance.md
 gives the run, its date and machine).  The machines are shared and noisy
 (+-25 % between runs); the figures here are that run's.  Between measured
 h/dx the rate scales as (h_ref / h)^2, the pair count's dependence.
@@ -22,7 +22,7 @@ from .kernels.integrate import STAGE_WEIGHTS
 RATES_1CORE = {("gaussian", 1.2): 1.263e6, ("gaussian", 1.5): 0.945e6,
                ("wendland_c2", 1.2): 2.822e6, ("wendland_c2", 1.5): 2.048e6}
 SPEEDUP_2RANKS = 1.93
-RATES_MEASURED = "2026-12-17 (run 8), AMD EPYC (docs/performance.md)"
+RATES_MEASURED = "2026-12-17 (run 8), AMD EPYC (docs/log/performance.md)"
 
 
 def rate_1core(kernel, h_over_dx):

@@ -19,20 +19,20 @@ SIMILARITY_OK = (0.7, 1.4)          # E30: how far from 1 before we warn
 KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md section 7)
 
 # h/dx, the one model parameter the simulated Manning n is most sensitive to
-# (METHOD.md section 9): settled once against Table 1 (docs/table1.md), where
+# (METHOD.md section 9): settled once against Table 1 (docs/log/table1.md), where
 # h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
 # the paper's n
 H_OVER_DX = 1.5
 # the outlet buffer design writes into its channel scenes, in kernel supports (3 h);
-# 0 writes none (effects.outflow, docs/channels.md)
+# 0 writes none (effects.outflow, docs/log/channels.md)
 OUTFLOW_BUFFER_SUPPORTS = 0
 # the Courant coefficient design writes into its scenes (time.cfl; the scene default stays 0.2):
-# the ladder of docs/accuracy_cost.md found 0.3 within the noise of every measure, 0.4 not
+# the ladder of docs/log/accuracy_cost.md found 0.3 within the noise of every measure, 0.4 not
 CFL = 0.3
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 
 
-# What the fed channels of docs/channels.md showed (2026-12-20), printed with every design
+# What the fed channels of docs/log/channels.md showed (2026-12-20), printed with every design
 CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 (rough and smooth), "
                     "within 0.8 % from about 110 m at D_a 0.2, and at D_a 0.1 within 0.5 % over 100-270 m as "
                     "a 40 s mean, with long waves of 8-12 % in depth passing (none run at D_a 0.07 yet)")
@@ -84,7 +84,7 @@ def _c_rough_warnings(d):
                    f"(here D_a {d['d_a']:.3g}, alpha {d['alpha']:.3g}): check C_rough with `mpisph calibrate`")
     elif d["d_a"] < cal.BAND_CHECKED_D_A_MIN:
         out.append(f"D_a = {d['d_a']:.3g}: below D_a {cal.BAND_CHECKED_D_A_MIN:g} the band balance missed most "
-                   f"of the reaches it was checked on (docs/calibrate.md); check C_rough with `mpisph calibrate`")
+                   f"of the reaches it was checked on (docs/log/calibrate.md); check C_rough with `mpisph calibrate`")
     for key, label in (("q", "q"), ("d_a", "D_a"), ("c_rough", "C_rough"), ("alpha", "alpha")):
         lo, hi = CALIBRATED[key]
         if not lo <= d[key] <= hi:
@@ -111,7 +111,7 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         f"|U| U / H^(1/3) per unit bed length, whatever the band next to the bed holds)"
         + ("  <- the written scene" if model == "manning" else ""),
         f"  in channels  a fed channel flows at its n only where its velocity profile has developed and 30 m "
-        f"or more above the outlet (docs/channels.md, fed 18 % below normal depth): {CHANNEL_READINGS}; "
+        f"or more above the outlet (docs/log/channels.md, fed 18 % below normal depth): {CHANNEL_READINGS}; "
         f"here D_a = {d['d_a']:.3g}.  Read n there (scripts/channels.py: push and release near 0, --trend "
         f"steady) and make the channel that much longer than the reach you study",
         f"paper's wall   C_rough = {d['c_rough']:.4g} ({source(d)}, r0 = dx); "
@@ -119,7 +119,7 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         + ("  <- the written scene (--model paper)" if model == "paper" else ""),
         "  with E17    C_rough gives n on periodic reaches started from a lattice; the fed channels "
         "run so far settled 8-16 % smoother in n on three rows, and one row needed 2.1-2.6 x C_rough "
-        "in a channel (docs/developing_channel.md)",
+        "in a channel (docs/log/developing_channel.md)",
     ]
     c0 = cost(d, lengths[0])
     lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")

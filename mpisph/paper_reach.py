@@ -5,7 +5,7 @@ A row (mpisph.reference) runs as a streamwise-periodic reach with the row's
 C_rough and alpha, filled to the paper's depth, started at q / H, with the
 model parameters of :func:`mpisph.design.scene_text`, set once for every
 row, never per row.  :func:`protocol` is the tables' reach length and run
-length (docs/table1.md).
+length (docs/log/table1.md).
 """
 import math
 
@@ -55,7 +55,7 @@ def reach_scene(row, dx, h_over_dx, length, relaxations, name, alpha=None, **mod
 
 def protocol(q, length=None, relaxations=None):
     """The reach length (m) and run length (relaxation times V / (2 g S0)) of
-    the tables' runs (docs/table1.md): 8 m for q <= 2 and 4 m above, 4
+    the tables' runs (docs/log/table1.md): 8 m for q <= 2 and 4 m above, 4
     relaxation times and 3 from q = 20; a value given overrides its default."""
     if length is None:
         length = 8.0 if q <= 2 else 4.0

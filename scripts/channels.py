@@ -14,7 +14,7 @@ run, over the last ``--window-s`` seconds of its records (mpisph.channel):
 * the uniform reach: the longest reach ending ``--outlet-clearance`` (30 m)
   above the outlet whose 10 m sub-reaches all hold its mean depth within
   ``--tol``.  The outlet's free end pushes the water over its last 20-30 m
-  (the density field's push in 10 m bins: docs/channels.md, 2026-12-20);
+  (the density field's push in 10 m bins: docs/log/channels.md, 2026-12-20);
   until 2026-12-19 the reach ended 10 m above it;
 * over it: the depth, the Manning n by E8 with the bed slope
   (``n_channel``) and by the energy line's slope (``n_energy``), the largest
@@ -48,7 +48,7 @@ from mpisph import calibration as cal  # noqa: E402
 from mpisph.channel import (ProfileError, bed_angle, gravity, momentum_release, pressure_push, read,  # noqa: E402
                             reach_n, station_table, uniform_reach)
 
-OUTLET_CLEARANCE_M = 30.0      # the outlet's push reaches 20-30 m upstream (docs/channels.md, 2026-12-20)
+OUTLET_CLEARANCE_M = 30.0      # the outlet's push reaches 20-30 m upstream (docs/log/channels.md, 2026-12-20)
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
            "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "release_pct",
            "n_balance", "run")

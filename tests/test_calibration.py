@@ -237,7 +237,7 @@ def test_band_constants_are_the_measured_ones():
 
 
 def test_refits_do_not_beat_the_constants():
-    """docs/calibrate.md's refits (friction_balance.py --refit): each form of
+    """docs/log/calibrate.md's refits (friction_balance.py --refit): each form of
     Delta, fitted on all but one of the 22 Table 1 rows and the dx = 0.05 m
     reach, predicts the one left out with a median error within one point of
     the fixed constants' on the reaches they never saw, and misses the

@@ -204,7 +204,7 @@ def test_outflow_buffer_lets_a_supercritical_channel_leave_without_drawdown():
     passed 10 m at about 4 s), the last metre before the buffer holds the
     depth and speed of 3-6 m within 8 % (measured 2026-12-19 on one numba
     thread: -4.8 % and +5.2 %).  The negative control is the plain outlet
-    (buffer 0), measured in docs/channels.md: the same channel with its
+    (buffer 0), measured in docs/log/channels.md: the same channel with its
     outlet at 12 m had 0.83 of the depth of 3-6 m in its last metre and
     flowed 18 % faster there, and with its outlet at 10 m it stopped at
     4.7 s on a particle driven through the bed at the outlet."""
@@ -221,7 +221,7 @@ def test_outflow_buffer_lets_a_supercritical_channel_leave_without_drawdown():
     f = sim.fluid
     depth, speed = [], []
     threads = numba.get_num_threads()
-    numba.set_num_threads(1)            # the realisation measured in docs/channels.md
+    numba.set_num_threads(1)            # the realisation measured in docs/log/channels.md
     while sim.stepper.t < 20.0 - 1e-9:
         sim.run(t_end=min(20.0, sim.stepper.t + 0.1), write=False)
         if sim.stepper.t > 17.0:

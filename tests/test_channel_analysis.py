@@ -150,7 +150,7 @@ def test_momentum_release_is_the_fall_of_the_momentum_flux():
     from mpisph.channel import momentum_release
     theta, h, v = math.atan(S0), 0.5, 2.86
     x = np.arange(0.0, 150.0, 0.5)
-    dbeta = -2e-4                                    # per m, as in the 300 m M5 (docs/channels.md)
+    dbeta = -2e-4                                    # per m, as in the 300 m M5 (docs/log/channels.md)
     beta = 1.08 + dbeta * x
     scene = dict(particles=dict(rho0_kg_m3=1000.0),
                  physics=dict(gravity_m_s2=[G * math.sin(theta), -G * math.cos(theta)]))

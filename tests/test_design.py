@@ -36,7 +36,7 @@ def test_design_prints_the_chain(tmp_path):
     # E30's D_a 0.05 lies below the range where the band balance passed its checks: the one warning
     assert [ln for ln in out.splitlines() if ln.startswith("warning")] == [
         "warning        D_a = 0.0501: below D_a 0.06 the band balance missed most of the reaches it was "
-        "checked on (docs/calibrate.md); check C_rough with `mpisph calibrate`"]
+        "checked on (docs/log/calibrate.md); check C_rough with `mpisph calibrate`"]
     sc = load(tmp_path / "s.toml")                        # a valid scene
     assert sc.domain.periodic_x and "friction" in sc.effects
     assert sc.walls.c_rough == pytest.approx(c, rel=1e-3)

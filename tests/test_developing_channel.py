@@ -2,7 +2,7 @@
 fed at 0.5 m, 16 % below the paper's normal depth 0.593 m (supercritical, an
 S3 curve), its depth must rise and its velocity fall along the channel, and
 the particles and mass must balance exactly.  The 200 m run that reaches the
-uniform depth is in docs/developing_channel.md (not CI: about half an hour)."""
+uniform depth is in docs/log/developing_channel.md (not CI: about half an hour)."""
 import json
 import tomllib
 
@@ -38,7 +38,7 @@ def test_depth_rises_and_velocity_falls_toward_normal(short_channel):
     from the inlet by more than 1 % of the depth and stays below the normal
     depth; the depth-mean velocity falls by more than 1 % between the two
     reaches (friction slope above the bed slope, as in an S3 curve; the
-    figures of a run are in docs/developing_channel.md)."""
+    figures of a run are in docs/log/developing_channel.md)."""
     import h5py
     with h5py.File(short_channel / "profiles.h5", "r") as h:
         n = int(h.attrs["records"])

@@ -198,11 +198,11 @@ def reaches():
 
 
 def test_a_manning_reach_flows_at_its_n_from_any_arrangement_of_the_bed(reaches):
-    """The transfer the E17 wall lost (docs/channels.md): started at E8's
+    """The transfer the E17 wall lost (docs/log/channels.md): started at E8's
     normal velocity for its n, the reach keeps it within 2 % over 5-10 s,
     whether its particles start on the lattice or moved by up to 0.25 dx
     (the start that moved the paper wall's n by +7.5 % on row 0.004:2,
-    docs/developing_channel.md), and the two starts agree within 1 %.
+    docs/log/developing_channel.md), and the two starts agree within 1 %.
     Measured 2026-12-18: -0.3 ... -1.0 % and -0.6 ... -1.2 % over 5-10 s
     (the Lennard-Jones bed's own drag slows the reach towards an n about
     2 % above n_in), 0.2 % apart."""

@@ -277,7 +277,7 @@ def test_a_key_newer_than_the_checkpoint_stands_for_its_default():
 
 
 def test_sigkill_at_a_random_moment_loses_nothing(tmp_path):
-    """The short CI form of scripts/bench/kill_trials.py (docs/testing.md has the
+    """The short CI form of scripts/bench/kill_trials.py (docs/log/testing.md has the
     long one): a 2-rank job SIGKILLed (launcher and ranks) at a random moment
     keeps readable profiles, every record up to its last checkpoint, and a
     restart that completes with the uninterrupted run's records and last

@@ -1,10 +1,10 @@
 """One row of the paper's Table 1 reproduced on 2 ranks by scripts/paper/table1.py
 with the model parameters settled for all rows (h = 1.5 dx, d0 = 10, no
-filter; docs/table1.md).  The row C_rough = 0.006, q = 1 (paper H = 0.447 m,
+filter; docs/log/table1.md).  The row C_rough = 0.006, q = 1 (paper H = 0.447 m,
 n = 0.0261) is the cheapest.  What it checks is n within 8 % of the
 paper's (H_sim is computed from n, so "H within 5 %" is the same check, at
 0.6 times the error).  The row is one of those h was settled on (a fit, not
-a validation: docs/table1.md); with h = 1.2 dx the same reach gave n 16 %
+a validation: docs/log/table1.md); with h = 1.2 dx the same reach gave n 16 %
 low, so the test tells the two settings apart.  About a minute on 2 cores."""
 import csv
 
@@ -31,7 +31,7 @@ def test_row_0006_q1_n_within_8_percent_of_the_papers(tmp_path):
     assert abs(float(row["H_err"])) <= 0.05
     assert float(row["n_sim"]) == pytest.approx(paper["manning_n"], rel=0.08)
     # scripts/paper/band_split.py on the same reach: the band holds the 1.67-1.79 rows
-    # of every Table 1 row (docs/table1.md, a regression figure; the split's three
+    # of every Table 1 row (docs/log/table1.md, a regression figure; the split's three
     # parts add up to the n error by construction, so their sum is not checked)
     s = script("band_split").reach(out / "row_0.006_1", last=3)
     assert 1.55 <= s["k_b"] <= 1.9
@@ -52,11 +52,11 @@ def test_summary_puts_n_error_first_and_counts_a_within_30_percent():
 
 
 def test_the_reach_defaults_are_the_tables_protocol():
-    """Without --length / --relaxations a row runs as docs/table1.md's table
+    """Without --length / --relaxations a row runs as docs/log/table1.md's table
     (mpisph.paper_reach.protocol)
     did: 8 m reaches for q <= 2 and 4 m above, 4 relaxation times, 3 from
     q = 20 (a 2 m reach of row 0.006:1 gives n 3 % higher than its 8 m
-    reach: docs/table1.md, "One reach per row")."""
+    reach: docs/log/table1.md, "One reach per row")."""
     assert protocol(1.0) == (8.0, 4.0) and protocol(2.0) == (8.0, 4.0)
     assert protocol(5.0) == (4.0, 4.0) and protocol(10.0) == (4.0, 4.0)
     assert protocol(20.0) == (4.0, 3.0) and protocol(40.0) == (4.0, 3.0)

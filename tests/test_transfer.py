@@ -3,7 +3,7 @@
 A 20 m channel does not develop a channel's state, so the test starts a
 reach from a committed piece of a long channel's water instead:
 tests/data/m5l_water_200m.h5, the 8 m at 200-208 m of the 300 m Manning
-channel M5 of docs/channels.md (q 1.43 m^2/s, n 0.022, S0 0.01, dx 0.1 m),
+channel M5 of docs/log/channels.md (q 1.43 m^2/s, n 0.022, S0 0.01, dx 0.1 m),
 which flowed at n = 0.02189 over 150-290 m over its last 10 s (its own
 run, 2026-12-19, a regression figure).  The reach is `mpisph design`'s
 periodic Manning reach of that target at the channel's sound speed.
@@ -17,7 +17,7 @@ import h5py
 from conftest import ROOT
 
 WATER = ROOT / "tests" / "data" / "m5l_water_200m.h5"
-N_CHANNEL = 0.02189          # M5 at 300 m, 150-290 m, 190-200 s (docs/channels.md)
+N_CHANNEL = 0.02189          # M5 at 300 m, 150-290 m, 190-200 s (docs/log/channels.md)
 N_TARGET = 0.022
 
 

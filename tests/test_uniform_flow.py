@@ -5,7 +5,7 @@ CI runs the reach for 20 s from a spun-up state: tests/data/uniform_reach_tiny_t
 a checkpoint of cases/uniform_reach_tiny.toml after 120 s from its plug start
 (made by the command in tests/mpi/uniform_reach.py; tests/data/README.md).
 The whole spin-up, 90 s from the plug, is the ``slow`` variant
-(``bash .ci/setup test -m slow``); its figures are in docs/uniform_reach.md.
+(``bash .ci/setup test -m slow``); its figures are in docs/log/uniform_reach.md.
 """
 import json
 import math

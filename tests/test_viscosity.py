@@ -6,7 +6,7 @@ pairs only, and the wave decays at about half of that.
 mpisph.analysis.viscous_regime uses alpha c_s h / 16 as the artificial
 viscosity's own, and this test holds it to 0.9-1.15 of that at h = 1.5 dx
 (0.8-1.0 at 1.2 dx); the measured ratios, and alpha = 0.01, where the decay
-is not exponential, are in docs/table1.md.  A few seconds."""
+is not exponential, are in docs/log/table1.md.  A few seconds."""
 import numpy as np
 import pytest
 

@@ -8,7 +8,7 @@ particle**, however many wall particles lie within r0, which keeps E17 a
 stress on the particle's wall-facing area rather than one that grows with the
 wall-particle spacing dxc.  ``walls.friction_count = "pair"`` applies it once
 per wall particle within r0 instead (the other reading, for the experiment of
-docs/alpha_law.md; not calibrated).
+docs/log/alpha_law.md; not calibrated).
 """
 from ..kernels import walls as kwalls
 from .base import Effect, ForceTally

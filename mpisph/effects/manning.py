@@ -5,7 +5,7 @@ within r0 of the wall C_rough |v|^2 / r0, so the bed stress is C_rough
 times the band's mass times its mean v^2: it grows with how many particles
 happen to pack into the band next to the bed, and a fed channel packs
 another band than a periodic reach started from a lattice
-(docs/channels.md).  This effect fixes the stress per unit length of bed
+(docs/log/channels.md).  This effect fixes the stress per unit length of bed
 instead, from the water column above it:
 
     tau_b = rho g n^2 |U| U / H^(1/3)     (E8 read as a stress, E7 with S_f)
@@ -17,7 +17,7 @@ particles near it with weights that sum to one, so the band carries tau_b
 per unit length of bed whatever its count.  In steady uniform flow
 gravity's pull rho g H S0 then meets the Manning stress at S_f = S0: the
 flow's n is the n asked for, up to the Lennard-Jones wall's own share of
-the bed shear (docs/channels.md measures it).  The shallow-water models
+the bed shear (docs/log/channels.md measures it).  The shallow-water models
 engineers calibrate (HEC-RAS 2D, TELEMAC-2D) close the bed the same way.
 
 Which walls: segments whose fluid side faces up (unit normal n_y >= 0.5,

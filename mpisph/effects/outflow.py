@@ -15,7 +15,7 @@ upstream (effects.inflow).  Without it the end is a free boundary in the
 pressure field, and since the sound speed is many times the flow speed its
 relief reaches upstream.  One speed for all, not each particle's own: a
 particle that entered slow would otherwise crawl through the buffer and the
-water behind it would pile up (docs/channels.md).  The mean is of speeds
+water behind it would pile up (docs/log/channels.md).  The mean is of speeds
 rounded to QUANTUM, summed as integers, so it is exact and the same on any
 rank count.  Forces computed on buffer particles (the bed's among them) are
 not applied to them.

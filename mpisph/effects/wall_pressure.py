@@ -4,7 +4,7 @@ A fluid particle near a Lennard-Jones wall has no SPH neighbours on the
 wall's side, so E2's pressure sum lacks the half of the kernel there and
 pushes the particle toward the wall with about 2 p / (rho h sqrt(pi)) (the
 Gaussian at the wall); the wall's E6 repulsion alone holds it, and the
-particles crowd into a dense row at the bed (docs/table1.md, the friction
+particles crowd into a dense row at the bed (docs/log/table1.md, the friction
 band).  This effect adds the term a fluid at the particle's own pressure
 beyond the wall would give (kernels.walls.wall_pressure), so the pressure sum
 near the wall is the interior's; E6 still keeps particles out of the wall.

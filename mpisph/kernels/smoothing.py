@@ -61,7 +61,7 @@ def f_r2(r2, h, kernel):
     :func:`f` to rounding inside the support; beyond it the value is
     meaningless, and the caller masks it (``f_r2(...) if r2 < support2 else
     0.0``): one select per pair, not two (what the second one and the
-    missing flags cost: docs/performance.md, 2026-12-17 evening)."""
+    missing flags cost: docs/log/performance.md, 2026-12-17 evening)."""
     h2 = h * h
     if kernel == GAUSSIAN:
         return -2.0 / (math.pi * h2 * h2) * exp_neg(-r2 * (1.0 / h2))

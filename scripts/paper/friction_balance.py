@@ -41,7 +41,7 @@ Each row's error is C_rough from the relation, given the run's own n and H,
 over the C_rough the run used: the error of a first guess for ``mpisph
 calibrate``.  E31 gets the same test (E31 fed the run's n, H and V).
 Last, both fed the paper's own n and H of each Table 1 row, against the
-row's C_rough (the test docs/calibrate.md gives E31 alone).
+row's C_rough (the test docs/log/calibrate.md gives E31 alone).
 Plain numpy; runs nothing.
 """
 import argparse

@@ -5,14 +5,14 @@
     ... scripts/paper/reach_from_run.py CHECKPOINT --x0 100 --scene REACH.toml
 
 The reach is scripts/paper/table1.py's for the Table 1 row (the model of
-docs/table1.md: its walls, friction, alpha, h/dx and run length), but its
+docs/log/table1.md: its walls, friction, alpha, h/dx and run length), but its
 water is the particles of CHECKPOINT (a run over the same bed at y = 0, e.g.
 the developing channel's) with x0 <= x < x0 + length, moved to start at
 x = 0, with their velocities and densities.  A periodic reach holds its
 volume, so the depth is the one the cut carries.  Prints the reach's depth,
 velocity and Manning n (E8) from its profiles.h5, as table1.py does: an
 experiment on whether the resistance a reach measures depends on how its
-particles are arranged (docs/developing_channel.md).
+particles are arranged (docs/log/developing_channel.md).
 
 ``--scene REACH.toml`` takes the reach's scene from a file instead (e.g. the
 Manning-bed reach of ``mpisph calibrate``, runs/.../iter1/scene.toml); the cut

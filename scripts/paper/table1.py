@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/paper/table1.py --rows 0.004:2 0.008:20 ... [--table 1|2]
         [--dx 0.1] [--h-over-dx H] [--length L] [--relaxations R] [--out runs/table1]
-        [--csv docs/table1.csv] [--md docs/table1.md] [--png docs/table1.png] [--analyse-only]
+        [--csv docs/table1.csv] [--md docs/log/table1.md] [--png docs/table1.png] [--analyse-only]
     mpiexec -n 2 .venv/bin/python -m mpi4py scripts/paper/table1.py ...     (each reach on 2 ranks)
 
 Each row (C_rough:q, as in cases/reference/table1_calibration.csv; for
@@ -69,7 +69,7 @@ def main(argv=None):
     ap.add_argument("--dx", type=float, default=0.1)
     ap.add_argument("--h-over-dx", type=float, default=des.H_OVER_DX)
     ap.add_argument("--length", type=float, help="reach length (m); default the table's protocol: 8 m for "
-                    "q <= 2, 4 m above (docs/table1.md)")
+                    "q <= 2, 4 m above (docs/log/table1.md)")
     ap.add_argument("--relaxations", type=float, help="run length in units of V / (2 g S0); default the "
                     "table's protocol: 4, 3 for q >= 20")
     ap.add_argument("--alpha", type=float, help="run every row at this alpha (an experiment on the model, "

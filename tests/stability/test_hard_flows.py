@@ -41,7 +41,7 @@ def test_supercritical_froude_5():
     The friction must show: the mean speed ends between 1 % and 15 % of V
     below u0 + g_x t, the speed gravity alone gives (the Lennard-Jones walls
     push along their normal only).  With friction off the loss is nil, so
-    the check fails (docs/testing.md, negative controls)."""
+    the check fails (docs/log/testing.md, negative controls)."""
     t0 = time.perf_counter()
     H, dx = 0.3, 0.05
     V = 5 * math.sqrt(G * H)
