@@ -109,6 +109,9 @@ class SlabDecomposition(Collectives):
         self.messages_sent = 0
         self.halo_fields = ("x", "y")
         self._send = ((np.empty(0, np.int64), 0.0), (np.empty(0, np.int64), 0.0))
+        self._buffers = slabs.Buffers()     # every message's rows, kept across builds
+        self._counts = np.zeros((2, 1), np.int64)
+        self._rcounts = np.zeros((2, 1), np.int64)
         self._send_buf = [np.empty((0, 2)), np.empty((0, 2))]
         self._recv_buf = [np.empty((0, 2)), np.empty((0, 2))]
         self._compiled = False          # the halo fields suit slabs.pack's compiled copy (build_halo)
@@ -150,23 +153,24 @@ class SlabDecomposition(Collectives):
             np.subtract(x, self.period * np.floor((x - self.x0) / self.period), out=x)
 
     # --------------------------------------------------------------- exchange
-    def _exchange(self, sendbuf_left, sendbuf_right, ncol, dtype=np.float64):
+    def _exchange(self, sendbuf_left, sendbuf_right, ncol):
         """Send to both neighbours, receive from both: counts, then buffers.
 
         Nonblocking sends and receives with one tag per direction of travel
         (on one or two periodic ranks both neighbours are the same rank).
-        Returns (from_left, from_right) as (k, ncol) arrays.
+        Returns (from_left, from_right) as (k, ncol) views of the kept
+        receive buffers, valid until the next exchange.
         """
         comm = self.comm
-        sends = [np.ascontiguousarray(b, dtype) for b in (sendbuf_left, sendbuf_right)]
-        counts = [np.array([b.shape[0]], np.int64) for b in sends]
-        rcounts = [np.zeros(1, np.int64), np.zeros(1, np.int64)]
+        sends = [np.ascontiguousarray(b, np.float64) for b in (sendbuf_left, sendbuf_right)]
+        counts, rcounts = self._counts, self._rcounts
+        counts[0, 0], counts[1, 0] = sends[0].shape[0], sends[1].shape[0]
         # (neighbour, tag of what we send it, tag of what it sends us)
         peers = ((self.left, TO_LEFT, TO_RIGHT), (self.right, TO_RIGHT, TO_LEFT))
         reqs = [comm.Irecv(rcounts[k], source=p, tag=t_in + COUNT) for k, (p, _, t_in) in enumerate(peers)]
         reqs += [comm.Isend(counts[k], dest=p, tag=t_out + COUNT) for k, (p, t_out, _) in enumerate(peers)]
         self._wait(reqs)
-        out = [np.empty((int(rcounts[k][0]), ncol), dtype) for k in range(2)]
+        out = [self._buffers.rows(("received", k), int(rcounts[k][0]), ncol) for k in range(2)]
         reqs = [comm.Irecv(out[k], source=p, tag=t_in + ROWS) for k, (p, _, t_in) in enumerate(peers)]
         reqs += [comm.Isend(sends[k], dest=p, tag=t_out + ROWS) for k, (p, t_out, _) in enumerate(peers)]
         self._wait(reqs)
@@ -204,11 +208,10 @@ class SlabDecomposition(Collectives):
         else:
             stay[:] = True
         arrays = [getattr(fluid, f) for f in state_fields]
+        if self.size == 1:
+            go_l = go_r = go_l[:0]
+        bl, br = (self._send_rows(k, arrays, idx, 0.0, fluid.id) for k, idx in enumerate((go_l, go_r)))
         ncol = len(arrays) + 1
-        def buf(idx):
-            b = slabs.pack(arrays, idx)
-            return np.concatenate([b, fluid.id[idx].astype(np.float64)[:, None]], axis=1)
-        bl, br = (buf(go_l), buf(go_r)) if self.size > 1 else (np.empty((0, ncol)), np.empty((0, ncol)))
         from_left, from_right = self._exchange(bl, br, ncol)
         fluid.keep_owned(stay)
         for rb in (from_left, from_right):
@@ -237,6 +240,14 @@ class SlabDecomposition(Collectives):
             if len(ids):
                 fluid.append_owned([buf[:, c] for c in range(buf.shape[1])], ids)
 
+    def _send_rows(self, k, arrays, idx, shift, ids):
+        """Rows idx of the arrays, then their ids as a last column, in the kept
+        send buffer of direction k (0 left, 1 right)."""
+        buf = self._buffers.rows(("sent", k), len(idx), len(arrays) + 1)
+        slabs.pack(arrays, idx, shift, out=buf)
+        buf[:, -1] = ids[idx]
+        return buf
+
     def _is_left(self, owner):
         """Whether the new owner lies to the left (the short way round if periodic)."""
         if not self.periodic:
@@ -261,20 +272,22 @@ class SlabDecomposition(Collectives):
         shift_r = -self.period if (self.periodic and self.rank == self.size - 1) else 0.0
         self._send = ((to_l, shift_l), (to_r, shift_r))
         arrays = [getattr(fluid, f) for f in self.halo_fields]
-        bl = np.concatenate([slabs.pack(arrays, to_l, shift_l), fluid.id[to_l].astype(np.float64)[:, None]], 1)
-        br = np.concatenate([slabs.pack(arrays, to_r, shift_r), fluid.id[to_r].astype(np.float64)[:, None]], 1)
+        bl = self._send_rows(0, arrays, to_l, shift_l, fluid.id)
+        br = self._send_rows(1, arrays, to_r, shift_r, fluid.id)
         ncol = len(arrays) + 1
         from_left, from_right = self._exchange(bl, br, ncol)
         # buffers of the later stages' update_halo: the same rows, no id column
         nf = len(self.halo_fields)
-        self._send_buf = [np.empty((len(to_l), nf)), np.empty((len(to_r), nf))]
-        self._recv_buf = [np.empty((len(from_left), nf)), np.empty((len(from_right), nf))]
+        rows = self._buffers.rows
+        self._send_buf = [rows(("update sent", 0), len(to_l), nf), rows(("update sent", 1), len(to_r), nf)]
+        self._recv_buf = [rows(("update received", 0), len(from_left), nf),
+                          rows(("update received", 1), len(from_right), nf)]
         fluid.n_total = n
         fluid.reserve(n + len(from_left) + len(from_right))
         arrays = [getattr(fluid, f) for f in self.halo_fields]
         start = n
         for rb in (from_left, from_right):
-            slabs.unpack(rb[:, :-1], arrays, start)
+            slabs.unpack(rb, arrays, start)       # the fields; the last column is the id
             fluid.id[start:start + len(rb)] = rb[:, -1].astype(np.int64)
             start += len(rb)
         fluid.n_total = start

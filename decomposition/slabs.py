@@ -99,9 +99,39 @@ def halo_indices(x, lo, hi, width):
     return np.flatnonzero(x < lo + width), np.flatnonzero(x >= hi - width)
 
 
+GROW = 1.5      # a message store that is too small is remade this much larger than before
+
+
+class Buffers:
+    """Message buffers kept across list builds.
+
+    One flat store per name, remade GROW times larger (or as large as the
+    message, if that is more) only when a message needs more than it holds,
+    and never shrunk: a run whose halo stays about one size allocates none
+    after its first builds.  ``rows(name, k, ncol)`` is a C-contiguous
+    (k, ncol) view of the store, valid until the next call with that name.
+    """
+
+    def __init__(self):
+        self._stores = {}
+
+    def rows(self, name, k, ncol):
+        need = int(k) * int(ncol)
+        store = self._stores.get(name)
+        if store is None or store.size < need:
+            size = max(need, int(GROW * (0 if store is None else store.size)), 1)
+            store = self._stores[name] = np.empty(size)
+        return store[:need].reshape(int(k), int(ncol))
+
+    def nbytes(self):
+        """Bytes held by every store."""
+        return sum(s.nbytes for s in self._stores.values())
+
+
 def pack(arrays, idx, shift_x=0.0, out=None, compiled=None):
     """Rows idx of the given 1D float arrays as one contiguous (k, nf) buffer
-    (``out`` when given, else a new one).
+    (``out`` when given, else a new one; an ``out`` with more columns than
+    arrays gets the arrays in its first columns, the rest left as they are).
 
     The first array must be x; ``shift_x`` is added to it (periodic wrap).
     ``compiled``: copy in one compiled pass (True: the caller has checked
@@ -136,12 +166,12 @@ def unpack(buf, arrays, start, compiled=None):
 
 def compiled_ok(arrays, buf=None):
     """Whether the compiled copies apply: C-contiguous 1D float64 arrays (the
-    fields of mpisph.particles are) and a C-contiguous (k, len(arrays))
-    float64 buffer; otherwise numpy copies."""
+    fields of mpisph.particles are) and a C-contiguous (k, m) float64 buffer
+    with m >= len(arrays); otherwise numpy copies."""
     if NOJIT:
         return False
     ok = buf is None or (buf.dtype == np.float64 and buf.ndim == 2 and buf.flags.c_contiguous
-                         and buf.shape[1] == len(arrays))
+                         and buf.shape[1] >= len(arrays))
     return ok and all(a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous for a in arrays)
 
 

@@ -66,6 +66,42 @@ def test_compiled_pack_unpack_equal_numpy_copies(shift):
     assert all(np.array_equal(u, v) for u, v in zip(out_fast, out_slow))
 
 
+def test_message_buffers_are_kept_and_grow_by_a_factor():
+    bufs = slabs.Buffers()
+    first = bufs.rows("sent", 10, 3)
+    assert first.shape == (10, 3) and first.flags.c_contiguous
+    held = bufs.nbytes()
+    # smaller and equal messages reuse the store: no allocation
+    for k in (4, 0, 10):
+        view = bufs.rows("sent", k, 3)
+        assert view.shape == (k, 3) and view.flags.c_contiguous and bufs.nbytes() == held
+        assert k == 0 or np.shares_memory(view, first)
+    # one row more than it holds: the store is remade GROW times larger, and kept
+    grown = bufs.rows("sent", 11, 3)
+    assert not np.shares_memory(grown, first)
+    assert bufs.nbytes() == int(slabs.GROW * held / 8) * 8
+    assert np.shares_memory(bufs.rows("sent", 15, 3), grown)
+    # a message far larger than GROW times the store gets exactly its size
+    assert bufs.rows("sent", 1000, 3).size == 3000 and bufs.nbytes() == 3000 * 8
+    # names are separate stores
+    other = bufs.rows("received", 10, 3)
+    assert not np.shares_memory(other, bufs.rows("sent", 10, 3))
+
+
+def test_pack_into_a_wider_buffer_fills_the_first_columns():
+    # the messages' rows carry the id in a last column that pack leaves alone
+    rng = np.random.default_rng(2)
+    fields = [rng.normal(size=20) for _ in range(3)]
+    idx = np.array([4, 0, 19, 7])
+    for compiled in (True, False):
+        buf = np.full((4, 4), 7.5)
+        slabs.pack(fields, idx, 2.0, out=buf, compiled=compiled)
+        assert np.array_equal(buf[:, :3], slabs.pack(fields, idx, 2.0)) and np.all(buf[:, 3] == 7.5)
+        out = [np.zeros(6) for _ in fields]
+        slabs.unpack(buf, out, 1, compiled=compiled)
+        assert all(np.array_equal(o[1:5], buf[:, c]) for c, o in enumerate(out))
+
+
 def test_rebalance_hysteresis():
     assert slabs.imbalance([10, 10]) == 1.0 and slabs.imbalance([0, 0]) == 1.0
     w = np.r_[np.full(10, 3.0), np.full(10, 1.0)]
