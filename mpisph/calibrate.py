@@ -155,47 +155,77 @@ def calibrate(n_target, slope, dx, alpha=0.01, q=None, depth=None, tol=0.02, max
     if not c > 0:
         raise ValueError(f"neither the band balance nor E31 gives a positive C_rough here (got {c}); "
                          f"pass a start value")
-    history = []
-    say = (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
+    say = _say(comm, log)
     say(f"[calibrate] target n = {n_target:g} at H = {d['depth']:.4g} m, S0 = {slope:g}, dx = {dx:g} m, "
         f"alpha = {d['alpha']:g}; start C_rough = {c:.5g} "
         f"({'given' if c0 is not None else d['c_rough_from']}; E31 gives {d['c_rough_e31']:.5g})")
-    text = None
+
+    def next_c(c, res, history):
+        ok = [h for h in history if h["n"] == h["n"]]
+        c_fit = fitted_c_rough(ok, n_target, say, dx / d["depth"]) if len(ok) >= 3 else None
+        return c_fit if c_fit is not None else next_c_rough(c, res, n_target, slope)
+
+    history = _iterate(d, c, "c_rough", "paper", next_c, n_target, tol, max_iter, length, end_s, out, comm, say)
+    return _result(d, history, "paper", n_target, slope, dx, tol, length, end_s, out, comm, say,
+                   dict(e31_c_rough=d["c_rough_e31"], balance_c_rough=d["c_rough_balance"]),
+                   f"(the start was {history[0]['c_rough']:.5g}; E31 gives {d['c_rough_e31']:.5g})")
+
+
+def _say(comm, log):
+    """A line to the log, on rank 0 only."""
+    return (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
+
+
+COEFFICIENT = {"paper": ("c_rough", "C_rough"), "manning": ("manning_in", "n_in")}   # design key, printed name
+
+
+def _iterate(d, c, key, bed, next_c, n_target, tol, max_iter, length, end_s, out, comm, say):
+    """Reaches from coefficient ``c`` (the design's ``key``) until n is within
+    ``tol`` of the target, at most ``max_iter``; ``next_c(c, res, history)``
+    gives the next coefficient.  Returns the runs (``c_rough`` holds the
+    coefficient, whichever it is)."""
+    name = COEFFICIENT[bed][1]
+    history = []
     for it in range(1, max_iter + 1):
-        dd = dict(d, c_rough=c)
-        text = des.scene_text(dd, "periodic", length, name=f"calibrate_{it}", end_s=end_s)
+        text = des.scene_text(dict(d, **{key: c}), "periodic", length, name=f"calibrate_{it}", end_s=end_s,
+                              bed_model=bed)
         folder = out / f"iter{it}"
         wall, res, err = run_reach(text, folder, comm, None)
         if err:
-            say(f"[calibrate] iteration {it}: C_rough = {c:.5g}: {err}")
+            say(f"[calibrate] iteration {it}: {name} = {c:.5g}: {err}")
             history.append(dict(iteration=it, c_rough=c, n=math.nan, wall_s=wall, error=err))
             break
         n_sim = res["manning_n"]
         history.append(dict(iteration=it, c_rough=c, n=n_sim, depth=res["depth"], velocity=res["velocity"],
                             wall_s=wall, folder=str(folder)))
-        say(f"[calibrate] iteration {it}: C_rough = {c:.5g} -> n = {n_sim:.5g} ({100 * (n_sim / n_target - 1):+.2f} %), "
+        say(f"[calibrate] iteration {it}: {name} = {c:.5g} -> n = {n_sim:.5g} ({100 * (n_sim / n_target - 1):+.2f} %), "
             f"H = {res['depth']:.4g} m, V = {res['velocity']:.4g} m/s, {wall:.0f} s wall")
         if abs(n_sim / n_target - 1) <= tol:
             break
-        ok = [h for h in history if h["n"] == h["n"]]
-        c_fit = fitted_c_rough(ok, n_target, say, dx / d["depth"]) if len(ok) >= 3 else None
-        c = c_fit if c_fit is not None else next_c_rough(c, res, n_target, slope)
+        c = next_c(c, res, history)
+    return history
+
+
+def _result(d, history, bed, n_target, slope, dx, tol, length, end_s, out, comm, say, record, start_note):
+    """The calibration's outcome: printed, written to OUT/calibration.json
+    (with ``record``'s entries) and returned."""
+    key, name = COEFFICIENT[bed]
     last = history[-1]
     converged = last["n"] == last["n"] and abs(last["n"] / n_target - 1) <= tol
-    final = des.scene_text(dict(d, c_rough=last["c_rough"]), "periodic", length, name="calibrated", end_s=end_s)
+    final = des.scene_text(dict(d, **{key: last["c_rough"]}), "periodic", length, name="calibrated", end_s=end_s,
+                           bed_model=bed)
     total = sum(h["wall_s"] for h in history)
     say(f"[calibrate] {'converged' if converged else 'NOT converged'} after {len(history)} runs "
-        f"({total:.0f} s wall): C_rough = {last['c_rough']:.5g}, n = {last['n']:.5g} "
-        f"(the start was {history[0]['c_rough']:.5g}; E31 gives {d['c_rough_e31']:.5g})")
+        f"({total:.0f} s wall): {name} = {last['c_rough']:.5g}, n = {last['n']:.5g}"
+        + (f" {start_note}" if start_note else ""))
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
-        (out / "calibration.json").write_text(json.dumps(dict(target_n=n_target, slope=slope, dx=dx, alpha=d["alpha"],
-                                                              depth=d["depth"], e31_c_rough=d["c_rough_e31"],
-                                                              balance_c_rough=d["c_rough_balance"],
-                                                              converged=converged, iterations=history,
-                                                              wall_s=total), indent=1))
-    return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history,
-                scene_text=final, e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total)
+        (out / "calibration.json").write_text(json.dumps(dict(
+            record, target_n=n_target, slope=slope, dx=dx, alpha=d["alpha"], depth=d["depth"],
+            converged=converged, iterations=history, wall_s=total), indent=1))
+    result = dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history, scene_text=final,
+                e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total)
+    return result if bed == "paper" else dict(result, model=bed)
 
 
 def calibrate_manning(n_target, slope, dx, alpha, q, depth, tol, max_iter, length, end_s, out, comm, log, c0):
@@ -205,39 +235,13 @@ def calibrate_manning(n_target, slope, dx, alpha, q, depth, tol, max_iter, lengt
     out = Path(out)
     d = reach_design(n_target, slope, dx, alpha, q=q, depth=depth)
     c = d["manning_in"] if c0 is None else c0
-    say = (lambda s: (log.write(s + "\n"), log.flush())) if (comm.rank == 0 and log) else (lambda s: None)
+    say = _say(comm, log)
     say(f"[calibrate] target n = {n_target:g} at H = {d['depth']:.4g} m, S0 = {slope:g}, dx = {dx:g} m, "
         f"alpha = {d['alpha']:g}; the Manning bed from n_in = {c:.5g}")
-    history = []
-    for it in range(1, max_iter + 1):
-        text = des.scene_text(dict(d, manning_in=c), "periodic", length, name=f"calibrate_{it}", end_s=end_s,
-                              bed_model="manning")
-        folder = out / f"iter{it}"
-        wall, res, err = run_reach(text, folder, comm, None)
-        if err:
-            say(f"[calibrate] iteration {it}: n_in = {c:.5g}: {err}")
-            history.append(dict(iteration=it, c_rough=c, n=math.nan, wall_s=wall, error=err))
-            break
-        n_sim = res["manning_n"]
-        history.append(dict(iteration=it, c_rough=c, n=n_sim, depth=res["depth"], velocity=res["velocity"],
-                            wall_s=wall, folder=str(folder)))
-        say(f"[calibrate] iteration {it}: n_in = {c:.5g} -> n = {n_sim:.5g} ({100 * (n_sim / n_target - 1):+.2f} %), "
-            f"H = {res['depth']:.4g} m, V = {res['velocity']:.4g} m/s, {wall:.0f} s wall")
-        if abs(n_sim / n_target - 1) <= tol:
-            break
-        c = c * min(max(n_target / n_sim, 0.5), 2.0)
-    last = history[-1]
-    converged = last["n"] == last["n"] and abs(last["n"] / n_target - 1) <= tol
-    final = des.scene_text(dict(d, manning_in=last["c_rough"]), "periodic", length, name="calibrated", end_s=end_s,
-                           bed_model="manning")
-    total = sum(h["wall_s"] for h in history)
-    say(f"[calibrate] {'converged' if converged else 'NOT converged'} after {len(history)} runs "
-        f"({total:.0f} s wall): n_in = {last['c_rough']:.5g}, n = {last['n']:.5g}")
-    if comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "calibration.json").write_text(json.dumps(dict(model="manning", target_n=n_target, slope=slope, dx=dx,
-                                                              alpha=d["alpha"], depth=d["depth"],
-                                                              converged=converged, iterations=history,
-                                                              wall_s=total), indent=1))
-    return dict(c_rough=last["c_rough"], n=last["n"], converged=converged, iterations=history, scene_text=final,
-                e31=d["c_rough_e31"], start=history[0]["c_rough"], wall_s=total, model="manning")
+
+    def next_c(c, res, history):
+        return c * min(max(n_target / res["manning_n"], 0.5), 2.0)
+
+    history = _iterate(d, c, "manning_in", "manning", next_c, n_target, tol, max_iter, length, end_s, out, comm, say)
+    return _result(d, history, "manning", n_target, slope, dx, tol, length, end_s, out, comm, say,
+                   dict(model="manning"), "")
