@@ -39,7 +39,6 @@ import numpy as np
 
 from .kernels import integrate
 from .kernels.sample import kernel_sums
-from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from .output import _attr
 
 PROBE_MIN_SUM = 0.1      # a probe whose kernel sum is below this has no fluid near: NaN
@@ -54,8 +53,8 @@ class ProbeRecorder:
         self.path = os.path.join(folder, "probes.h5")
         self.series = [("probes", s) for s in scene.probes] + [("gauges", s) for s in scene.gauges]
         self.h = scene.h
-        self.kernel = KERNELS[scene.particles.kernel]
-        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        self.kernel = scene.kernel_id
+        self.support = scene.support
         ph, rho0 = scene.physics, scene.particles.rho0_kg_m3
         self.eos = (rho0, scene.tait_b, ph.gamma)
         self.dy = scene.particles.dx_m / 4

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .effects import EFFECTS, sections as effect_sections
 from .kernels.integrate import STAGE_WEIGHTS
+from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401  (re-exported)
 
 
@@ -179,6 +180,17 @@ class SceneCore:
     @property
     def r0(self):
         return self.walls.r0_over_dx * self.particles.dx_m
+
+    @property
+    def kernel_id(self):
+        """The smoothing kernel's id in the pair loops (kernels.smoothing)."""
+        return KERNELS[self.particles.kernel]
+
+    @property
+    def support(self):
+        """The kernel's support radius (m): 3h for the Gaussian, 2h for
+        Wendland C2; the one place it is computed."""
+        return SUPPORT_OVER_H[self.kernel_id] * self.h
 
     @property
     def tait_b(self):

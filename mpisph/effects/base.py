@@ -141,3 +141,25 @@ class ForceTally:
                 self.impulse[0] += dt * w * fx
                 self.impulse[1] += dt * w * fy
         self.stage = []
+
+
+class TalliedForce(Effect):
+    """An effect that applies a force to the fluid and keeps a
+    :class:`ForceTally` of it: the force of the last stage, and the impulse
+    since the start that the momentum budget sums (``state_summed``)."""
+    state_summed = ("impulse",)     # the tally's impulse (N s/m)
+
+    def __init__(self, scene):
+        super().__init__(scene)
+        self.tally = ForceTally()   # local force (N/m) and impulse (N s/m)
+        self.decomp = None          # for the counters' sums over the ranks
+
+    def attach(self, sim):
+        self.decomp = sim.decomp
+
+    def end_step(self, stepper):
+        self.tally.close_step(stepper.dt, stepper.stage_weights)
+
+    @property
+    def impulse(self):
+        return self.tally.impulse

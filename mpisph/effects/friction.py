@@ -11,14 +11,13 @@ per wall particle within r0 instead (the other reading, for the experiment of
 docs/log/alpha_law.md; not calibrated).
 """
 from ..kernels import walls as kwalls
-from .base import Effect, ForceTally
+from .base import TalliedForce
 from .registry import register
 
 
 @register
-class Friction(Effect):
+class Friction(TalliedForce):
     name = "friction"
-    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads_walls = True
 
     def __init__(self, scene):
@@ -26,12 +25,7 @@ class Friction(Effect):
         self.r0 = scene.r0
         self.c_rough = scene.walls.c_rough
         self.per_pair = scene.walls.friction_count == "pair"
-        self.tally = ForceTally()   # local friction force and impulse (N/m, N s/m)
         self.touching = 0           # local fluid particles within r0 of a wall, last stage
-        self.decomp = None
-
-    def attach(self, sim):
-        self.decomp = sim.decomp
 
     def radius(self):
         return self.r0
@@ -42,15 +36,8 @@ class Friction(Effect):
         self.tally.add_stage(fx, fy)
         self.touching = n
 
-    def end_step(self, stepper):
-        self.tally.close_step(stepper.dt, stepper.stage_weights)
-
     def counters(self):
         """Friction force of the last stage and impulse since the start, summed
         over the ranks (collective).  Per metre of bed and averaged over time,
         the streamwise impulse rate is the friction part of tau_b in E7."""
         return {} if self.decomp is None else self.tally.summed(self.decomp, "friction", self.touching)
-
-    @property
-    def impulse(self):
-        return self.tally.impulse

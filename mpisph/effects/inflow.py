@@ -27,7 +27,6 @@ import numpy as np
 
 from ..jit import pjit, prange
 from ..kernels.integrate import tait_density
-from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from ..params import SceneError, bounded, number_list
 from .base import Effect
 from .registry import register
@@ -107,8 +106,7 @@ class Inflow(Effect):
         shape = np.array(c.row_speeds_m_s, float) if c.row_speeds_m_s else np.ones(self.n_layer)
         self.u_rows = list(shape * c.discharge_m2s / (dx * shape.sum()))
         self.x_in = c.x_m
-        support = SUPPORT_OVER_H[KERNELS[scene.particles.kernel]] * scene.h
-        self.x_zone_end = self.x_in + max(support, c.controlled_zone_dx * dx)
+        self.x_zone_end = self.x_in + max(scene.support, c.controlled_zone_dx * dx)
         rho0, gamma = scene.particles.rho0_kg_m3, scene.physics.gamma
         b = scene.tait_b
         self.y = c.bed_y_m + dx * (np.arange(self.n_layer) + 1.0)

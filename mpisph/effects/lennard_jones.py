@@ -1,13 +1,12 @@
 """Lennard-Jones wall particles: E6 repulsion, the walls of the paper."""
 from ..kernels import walls as kwalls
-from .base import Effect, ForceTally
+from .base import TalliedForce
 from .registry import register
 
 
 @register
-class LennardJonesWalls(Effect):
+class LennardJonesWalls(TalliedForce):
     name = "lennard_jones_walls"
-    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     reads = ()          # only wall particles, which every rank builds itself
     reads_walls = True
 
@@ -17,11 +16,6 @@ class LennardJonesWalls(Effect):
         self.r0 = scene.r0
         self.d0, self.p1, self.p2 = w.d0_m2_s2, w.p1, w.p2
         self.r_floor = w.r_floor_over_r0 * self.r0
-        self.tally = ForceTally()   # local wall force and impulse (N/m, N s/m)
-        self.decomp = None
-
-    def attach(self, sim):
-        self.decomp = sim.decomp
 
     def radius(self):
         return self.r0
@@ -29,9 +23,6 @@ class LennardJonesWalls(Effect):
     def rates(self, ctx):
         fx, fy, _, _, _ = kwalls.wall_forces(*self.wall_args(ctx), 0.0, True, False, False, ctx.fluid.ax, ctx.fluid.ay)
         self.tally.add_stage(fx, fy)
-
-    def end_step(self, stepper):
-        self.tally.close_step(stepper.dt, stepper.stage_weights)
 
     def counters(self):
         """Wall force of the last stage and impulse since the start, summed over
@@ -43,7 +34,3 @@ class LennardJonesWalls(Effect):
         s = self.decomp.sum([t.last[0], t.last[1], t.impulse[0], t.impulse[1]])
         return {"wall_force_x_N_m": float(s[0]), "wall_force_y_N_m": float(s[1]),
                 "wall_impulse_x_N_s_m": float(s[2]), "wall_impulse_y_N_s_m": float(s[3])}
-
-    @property
-    def impulse(self):
-        return self.tally.impulse

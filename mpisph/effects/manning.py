@@ -34,7 +34,7 @@ import math
 import numpy as np
 
 from ..kernels import bed as kbed
-from .base import Effect, ForceTally
+from .base import TalliedForce
 from .registry import register
 
 UP_FACING = 0.5     # a segment is a bed when its unit normal's y component is at least this
@@ -51,10 +51,9 @@ def bed_segments(segments):
 
 
 @register
-class ManningFriction(Effect):
+class ManningFriction(TalliedForce):
     name = "manning_friction"
     reads = ("x", "y", "vx", "vy", "rho", "mass")
-    state_summed = ("impulse",)     # the tally's impulse (N s/m), for the momentum budget
     requires = {"pressure": "reads the water column through the pressure effect's halo",
                 "lennard_jones_walls": "acts on the band the bed's Lennard-Jones wall holds"}
 
@@ -71,13 +70,8 @@ class ManningFriction(Effect):
         self.min_depth = 0.01 * dx
         self.segments = bed_segments(scene.walls.segments)
         self.dist = self.tx = self.ty = self.vol = np.zeros(0)
-        self.tally = ForceTally()
         self.touching = 0
         self.lost = 0                 # stations under water with no band particle, last stage
-        self.decomp = None
-
-    def attach(self, sim):
-        self.decomp = sim.decomp
 
     def radius(self):
         # a band particle reads its stations within D, a station the particles within D of it;
@@ -111,16 +105,9 @@ class ManningFriction(Effect):
         self.tally.add_stage(fx, fy)
         self.touching = count
 
-    def end_step(self, stepper):
-        self.tally.close_step(stepper.dt, stepper.stage_weights)
-
     def counters(self):
         """As the paper's friction wall's (mpisph.effects.friction): the bed
         force of the last stage and its impulse since the start, summed over
         the ranks (collective); profiles.h5 records the impulse as
         ``impulse/friction_x``."""
         return {} if self.decomp is None else self.tally.summed(self.decomp, "friction", self.touching)
-
-    @property
-    def impulse(self):
-        return self.tally.impulse

@@ -1,6 +1,5 @@
 """Pressure: E3 Tait equation of state, E1 continuity, pressure term of E2."""
 from ..kernels import integrate, pairs
-from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from ..kernels.vmath import whole_exponent
 from .base import Effect
 from .registry import register
@@ -13,9 +12,9 @@ class Pressure(Effect):
 
     def __init__(self, scene):
         super().__init__(scene)
-        self.kernel = KERNELS[scene.particles.kernel]
+        self.kernel = scene.kernel_id
         self.h = scene.h
-        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        self.support = scene.support
         self.rho0 = scene.particles.rho0_kg_m3
         self.gamma = scene.physics.gamma
         self.b = scene.tait_b                  # E3: B = rho0 c_s^2 / gamma

@@ -2,7 +2,6 @@
 import numpy as np
 
 from ..kernels import integrate, pairs
-from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from ..kernels.vmath import whole_exponent
 from .base import Effect
 from .registry import register
@@ -15,9 +14,9 @@ class ArtificialViscosity(Effect):
 
     def __init__(self, scene):
         super().__init__(scene)
-        self.kernel = KERNELS[scene.particles.kernel]
+        self.kernel = scene.kernel_id
         self.h = scene.h
-        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        self.support = scene.support
         ph = scene.physics
         self.alpha, self.beta, self.gamma = ph.alpha, ph.beta, ph.gamma
         self.c_s = scene.c_s

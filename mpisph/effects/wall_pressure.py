@@ -11,29 +11,22 @@ near the wall is the interior's; E6 still keeps particles out of the wall.
 METHOD.md's walls have no such term: a scene names ``wall_pressure`` to try it.
 """
 from ..kernels import walls as kwalls
-from ..kernels.smoothing import KERNELS, SUPPORT_OVER_H
-from .base import Effect, ForceTally
+from .base import TalliedForce
 from .registry import register
 
 
 @register
-class WallPressure(Effect):
+class WallPressure(TalliedForce):
     name = "wall_pressure"
-    state_summed = ("impulse",)
     reads_walls = True
     requires = {"pressure": "reads p, which the pressure effect computes"}
 
     def __init__(self, scene):
         super().__init__(scene)
-        self.kernel = KERNELS[scene.particles.kernel]
+        self.kernel = scene.kernel_id
         self.h = scene.h
-        self.support = SUPPORT_OVER_H[self.kernel] * self.h
+        self.support = scene.support
         self.length = scene.walls.dxc_m
-        self.tally = ForceTally()
-        self.decomp = None
-
-    def attach(self, sim):
-        self.decomp = sim.decomp
 
     def radius(self):
         return self.support
@@ -45,16 +38,9 @@ class WallPressure(Effect):
                                       f.drho, f.ax, f.ay)
         self.tally.add_stage(fx, fy)
 
-    def end_step(self, stepper):
-        self.tally.close_step(stepper.dt, stepper.stage_weights)
-
     def counters(self):
         t = self.tally
         if self.decomp is None:
             return {}
         s = self.decomp.sum([t.last[0], t.last[1]])
         return {"wall_pressure_force_x_N_m": float(s[0]), "wall_pressure_force_y_N_m": float(s[1])}
-
-    @property
-    def impulse(self):
-        return self.tally.impulse
