@@ -123,7 +123,10 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
     from mpisph.simulation import Simulation
     comm = world()
     sc = CASES[case](n_target, kernel, h_over_dx)
-    sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None, fuse=fuse)
+    # SlabDecomposition.factory since 2026-12-19; the trees before it (--baseline) take the lambda
+    factory = (SlabDecomposition.factory(comm) if hasattr(SlabDecomposition, "factory")
+               else (lambda *a: SlabDecomposition(comm, *a)))
+    sim = Simulation(sc, factory, None, log=None, fuse=fuse)
     sim.rebalance_every = 0
     if not overlap:
         sim.stepper.overlap = False
