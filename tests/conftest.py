@@ -39,6 +39,20 @@ def timed_run(cmd, limit, what, backstop=0, **kw):
         record_margin(what, time.perf_counter() - t0, limit)
 
 
+def pytest_sessionstart(session):
+    """Fill numba's cache before any test runs a kernel (``mpisph warmup``, in
+    a subprocess: seconds when the cache is already full).  The pair loops
+    give other last bits in a process that compiles them than in one that
+    loads them from the cache (tests/test_kernels.py,
+    ``test_pair_loops_compiled_afresh_equal_loaded_from_cache``), so the
+    runs a bitwise test compares must all load them."""
+    if os.environ.get("MPISPH_NOJIT", "0") not in ("", "0"):
+        return
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    subprocess.run([PY, "-m", "mpisph", "warmup"], cwd=ROOT, env=env, check=True, timeout=1800,
+                   capture_output=True)
+
+
 def pytest_terminal_summary(terminalreporter):
     if not _margins:
         return

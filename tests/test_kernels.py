@@ -305,3 +305,27 @@ def test_numba_cache_folder_follows_every_source_file(tmp_path):
         fh.write("\n# an edit\n")
     moved = Path(subprocess.run(ask, cwd=tmp_path, env=env, capture_output=True, text=True, check=True).stdout.strip())
     assert moved != first and moved.is_dir() and not first.exists()
+
+
+@pytest.mark.xfail(strict=True, reason="a known defect (docs/log/testing.md, 2026-12-20): the pair loops give "
+                   "other last bits where they are compiled than where they are loaded from numba's cache; "
+                   "the suite (conftest) and .ci/setup fill the cache first, so the runs a test compares load them")
+def test_pair_loops_compiled_afresh_equal_loaded_from_cache(tmp_path):
+    """The bitwise claims (1 rank = N ranks, before = after a refactor) compare
+    runs whose processes may compile the kernels or load them from numba's
+    cache.  The pair loops should give the same bits either way: two
+    processes over one empty cache, the first compiling, the second loading.
+    They do not (xfail, strict: the day they do, this fails and the mark goes)."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1",
+               PYTHONPATH=str(root))
+    sums = []
+    for k in ("compiled", "loaded"):
+        out = tmp_path / f"{k}.npz"
+        subprocess.run([sys.executable, str(root / "tests" / "mpi" / "pair_sums.py"), str(out)], env=env,
+                       check=True, timeout=600)
+        sums.append(np.load(out))
+    assert (tmp_path / "cache").is_dir() and len(sums[0].files) == 10
+    for name in sums[0].files:
+        assert np.array_equal(sums[0][name], sums[1][name]), name
