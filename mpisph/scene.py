@@ -230,7 +230,7 @@ Scene = dataclasses.make_dataclass(
     bases=(SceneCore,), namespace={"__module__": __name__})
 TOP_KEYS = {"name": str, "description": str, "effects": list, "fluid": list, "probes": list, "gauges": list}
 ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of tables [[fluid]], ...
-KERNEL_NAMES = ("gaussian", "wendland_c2")
+KERNEL_NAMES = tuple(KERNELS)                    # particles.kernel (kernels.smoothing)
 INTEGRATOR_NAMES = tuple(STAGE_WEIGHTS)          # time.integrator (kernels.integrate)
 FRICTION_COUNTS = ("particle", "pair")
 

@@ -12,7 +12,8 @@ clamped cell fuller, never loses a pair.
 
 Within a cell, particles are ordered by global id.  Neighbour sums then run in
 an order that does not depend on how the channel is split between ranks, so
-an N-rank run repeats the 1-rank run bit for bit.
+an N-rank run repeats the 1-rank run bit for bit (when both load their
+compiled kernels from numba's cache: docs/validation.md).
 """
 import numpy as np
 
