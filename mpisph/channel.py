@@ -21,6 +21,8 @@ outflow (scripts/profiles.py draws it, scripts/channels.py tabulates runs):
   velocity in layers of dx above the bed (its last snapshots), and the
   speeds of an inflow's rows taken from it (``inflow.row_speeds_m_s``: a
   channel fed with the profile its reach developed);
+* :func:`trend` and :func:`bin_means`: n over a reach in successive windows
+  (is it still drifting?), and depth, n and beta in bins along the channel;
 * :func:`normal_depth_profile`: the depth a 1D gradually-varied-flow model
   with Manning's n gives along the channel from the inlet's depth
   (dH/dx = (S0 - S_f) / (cos(theta) - Fr^2), S_f = n^2 q^2 / H^(10/3)), the
@@ -222,6 +224,43 @@ def reach_n(tab, x0, x1, slope, g=9.81, theta=None):
     return dict(x0=float(x0), x1=float(x1), depth=depth, velocity=vel, q=float(q.mean()), n_e8=n_e8,
                 n_energy=n_energy, s_f=s_f, s0=s0, spread=float(np.max(np.abs(sub_n / n_e8 - 1))),
                 sub_n=sub_n.tolist())
+
+
+def trend(d, x_a, x_b, step_s=10.0, count=8):
+    """n by E8 over [x_a, x_b) in the last ``count`` windows of ``step_s``
+    seconds of the records ``d`` (:func:`read`): [(window end, n)], oldest
+    first; NaN where the reach is not yet wet (a filling channel)."""
+    theta, g = bed_angle(d), gravity(d)
+    t1 = float(d["time"][-1])
+    out = []
+    for k in range(count, 0, -1):
+        w = (t1 - step_s * k, t1 - step_s * (k - 1))
+        if w[0] < float(d["time"][0]) - 1e-9:
+            continue
+        try:
+            n = reach_n(station_table(d, w)[0], x_a, x_b, math.tan(theta), g, theta)["n_e8"]
+        except ProfileError:
+            n = math.nan
+        out.append((w[1], n))
+    return out
+
+
+def bin_means(tab, edges, slope):
+    """Per bin [edges[k], edges[k + 1]) of a station table: the centre, the
+    mean depth, the E8 n of the bin's mean depth and velocity, and the mean
+    beta (NaN where the bin holds no wet station)."""
+    x = tab["x_m"]
+    out = dict(x_m=[], depth_m=[], n_e8=[], beta=[])
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (x >= a) & (x < b)
+        h = float(np.mean(tab["depth_m"][sel])) if sel.any() else math.nan
+        v = float(np.mean(tab["velocity_m_s"][sel])) if sel.any() else math.nan
+        beta = tab["beta"][sel] if "beta" in tab else np.array([])
+        out["x_m"].append(0.5 * (a + b))
+        out["depth_m"].append(h)
+        out["n_e8"].append(h ** (2 / 3) * math.sqrt(slope) / v if sel.any() else math.nan)
+        out["beta"].append(float(np.nanmean(beta)) if np.isfinite(beta).any() else math.nan)
+    return {k: np.array(v) for k, v in out.items()}
 
 
 def normal_depth_profile(q, n, slope, x, h0, g=9.81, theta=None):

@@ -1,10 +1,11 @@
-"""Reading mpisph's HDF5 output: the scene a file was written with, and its snapshots.
+"""Reading mpisph's HDF5 output: the scene a file was written with, its snapshots, profiles and probes.
 
 Every file mpisph writes stores its scene as the root attribute ``scene_json``.
 ``snapshots.h5`` holds one group ``snap_NNNNN`` per snapshot, oldest first,
 with one dataset per particle field and the attribute ``time_s``.
 ``profiles.h5`` is read by :func:`profiles` (mpisph.channel.read and
-mpisph.analysis.read add their checks and messages).  Each function opens
+mpisph.analysis.read add their checks and messages), ``probes.h5`` by
+:func:`probes` (checkpoints: mpisph.checkpoint.read).  Each function opens
 and closes its file; a file that is not mpisph's raises
 OSError or KeyError, for the caller to turn into its own message.
 """
@@ -61,3 +62,16 @@ def profiles(path):
             out["vertical"].append({"x": float(g.attrs["x_m"]), "z": g["z"][:], "u": g["u"][:n],
                                     "z_mean": g["z_mean"][:n] if "z_mean" in g else None})
     return out
+
+
+def probes(path):
+    """A ``probes.h5`` (mpisph.probes): {"probes/NAME" or "gauges/NAME":
+    {"attrs": {...}, "time": ..., and each series}}, valid records only."""
+    out = {}
+    with h5py.File(path, "r") as h:
+        for kind in ("probes", "gauges"):
+            for name, g in h.get(kind, {}).items():
+                n = int(g.attrs["records"])
+                out[f"{kind}/{name}"] = dict(attrs=dict(g.attrs), **{k: g[k][:n] for k in g})
+    return out
+

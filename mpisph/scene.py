@@ -367,6 +367,13 @@ def _validate_effects(effects, path):
         for need, why in EFFECTS[e].requires.items():
             if need not in effects:
                 raise SceneError(path, "effects", f"{e!r} {why}: add {need!r}")
+    computed = {f for e in effects for f in EFFECTS[e].computes}
+    for e in effects:
+        for field in EFFECTS[e].uses:
+            if field not in computed:
+                by = [name for name, cls in EFFECTS.items() if field in cls.computes]
+                raise SceneError(path, "effects", f"{e!r} reads the particle field {field!r}, which no effect of "
+                                                  f"the scene computes: add {' or '.join(map(repr, by))}")
 
 
 def _validate_walls(scene, path):

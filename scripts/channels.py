@@ -46,7 +46,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import calibration as cal  # noqa: E402
 from mpisph.channel import (ProfileError, bed_angle, gravity, momentum_release, pressure_push, read,  # noqa: E402
-                            reach_n, station_table, uniform_reach)
+                            reach_n, station_table, trend, uniform_reach)
 
 OUTLET_CLEARANCE_M = 30.0      # the outlet's push reaches 20-30 m upstream (docs/log/channels.md, 2026-12-20)
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
@@ -118,25 +118,6 @@ def analyse_run(run, n_target, n_reach, window_s, tol, clearance=OUTLET_CLEARANC
                 n_balance=(r["n_e8"] * math.sqrt(1 + push + release)
                            if push is not None and release is not None else math.nan),
                 run=str(run))
-
-
-def trend(run, x_a, x_b, step_s=10.0, count=8):
-    """n by E8 over [x_a, x_b) in the last ``count`` windows of ``step_s``
-    seconds of a run folder's records: [(window end, n)], oldest first."""
-    d = read(Path(run) / "profiles.h5")
-    theta, g = bed_angle(d), gravity(d)
-    t1 = float(d["time"][-1])
-    out = []
-    for k in range(count, 0, -1):
-        w = (t1 - step_s * k, t1 - step_s * (k - 1))
-        if w[0] < float(d["time"][0]):
-            continue
-        try:
-            n = reach_n(station_table(d, w)[0], x_a, x_b, math.tan(theta), g, theta)["n_e8"]
-        except ProfileError:            # not yet wet there (a filling channel)
-            n = math.nan
-        out.append((w[1], n))
-    return out
 
 
 def write_csv(rows, path):
@@ -213,7 +194,7 @@ def main(argv=None):
         rows.append(r)
         if a.trend and "=" not in run:
             print(f"{run}: n over {a.trend[0]:g}-{a.trend[1]:g} m in 10 s windows ending at "
-                  + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in trend(run, *a.trend)))
+                  + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in trend(read(Path(run) / "profiles.h5"), *a.trend)))
         print(f"{run}: {r['model']} {r['coefficient']:.5g}, D_a {r['d_a']:.3f}: n {r['n_channel']:.5g} against "
               f"{n_target:.5g} ({100 * (r['n_channel'] / n_target - 1):+.2f} %; energy line "
               f"{100 * (r['n_energy'] / n_target - 1):+.2f} %), depth {r['depth_channel_m']:.4g} m against "

@@ -9,22 +9,18 @@ time.
 """
 import argparse
 import sys
+from pathlib import Path
 
-import h5py
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from mpisph import readers  # noqa: E402
 
 def read(path):
-    out = {}
     try:
-        with h5py.File(path, "r") as h:
-            for kind in ("probes", "gauges"):
-                for name, g in h.get(kind, {}).items():
-                    n = int(g.attrs["records"])
-                    out[f"{kind}/{name}"] = dict(attrs=dict(g.attrs), **{k: g[k][:n] for k in g})
+        return readers.probes(path)
     except (OSError, KeyError, ValueError) as exc:
         raise SystemExit(f"probes.py: error: {path} is not a readable mpisph probes file: {exc}") from None
-    return out
 
 
 def describe(key, s):

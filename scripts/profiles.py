@@ -3,7 +3,7 @@
     .venv/bin/python scripts/profiles.py RUN/profiles.h5 [--window T0 T1] [--png profile.png] [--csv stations.csv]
         [--times 10 20 30] [--target-depth H] [--target-n N]
 
-Reads ``profiles.h5`` (plain h5py; the tables are mpisph.channel's).  Over the records with T0 <= t <= T1
+Reads ``profiles.h5`` (through mpisph.channel.read; the tables are mpisph.channel's).  Over the records with T0 <= t <= T1
 (default: the last quarter of the run), per station: the time mean and the
 standard deviation (the "spread", drawn as a band) of
 

@@ -164,3 +164,46 @@ def test_momentum_release_is_the_fall_of_the_momentum_flux():
     assert abs(momentum_release(d, (0.0, 1.0), 20.0, 140.0)) < 1e-12
     del d["beta"]
     assert momentum_release(d, (0.0, 1.0), 20.0, 140.0) is None
+
+
+def profiles_of(x, time, depth, q, beta=None):
+    """Records (mpisph.channel.read's dict) of depth depth[t, x] at discharge q[t]."""
+    theta = math.atan(S0)
+    scene = dict(particles=dict(rho0_kg_m3=1000.0),
+                 physics=dict(gravity_m_s2=[G * math.sin(theta), -G * math.cos(theta)]))
+    qq = np.broadcast_to(np.asarray(q, float)[:, None], depth.shape)
+    v = qq / depth
+    d = dict(time=time, x=x, scene=scene, depth=depth, velocity=v, discharge=qq,
+             froude=v / np.sqrt(G * depth))
+    if beta is not None:
+        d["beta"] = beta
+    return d
+
+
+def test_trend_reads_the_n_of_each_window_and_bin_means_the_n_of_each_bin():
+    """A channel at normal depth for n = 0.026 whose depth is 10 % low until
+    t = 20 s: the 10 s windows read n of the shallow flow (E8 on H and q/H),
+    then the target's; the bins of a depth step read each side's n."""
+    from mpisph.channel import bin_means, station_table, trend
+    q, n = 7.26, 0.026
+    h = float(cal.normal_depth(q, n, S0))
+    x = np.arange(0.25, 100.0, 0.5)
+    time = np.arange(0.0, 40.01, 0.5)
+    depth = np.full((len(time), len(x)), h)
+    depth[time < 20 - 1e-9] *= 0.9
+    d = profiles_of(x, time, depth, np.full(len(time), q))
+    out = trend(d, 10.0, 90.0, step_s=10.0, count=4)
+    n_low = (0.9 * h) ** (5 / 3) * math.sqrt(S0) / q
+    assert [t for t, _ in out] == pytest.approx([10.0, 20.0, 30.0, 40.0])
+    assert out[0][1] == pytest.approx(n_low, rel=1e-12)
+    assert out[2][1] == pytest.approx(n, rel=1e-9) and out[3][1] == pytest.approx(n, rel=1e-9)
+    assert n_low / n - 1 == pytest.approx(0.9 ** (5 / 3) - 1, rel=1e-9)     # -16 %: a real difference
+    # the window straddling 20 s mixes both: between them
+    assert n_low < out[1][1] < n
+    depth2 = np.full((len(time), len(x)), h)
+    depth2[:, x >= 50] *= 1.1
+    tab = station_table(profiles_of(x, time, depth2, np.full(len(time), q)), (30.0, 40.0))[0]
+    b = bin_means(tab, np.array([0.0, 50.0, 100.0, 120.0]), S0)
+    assert b["x_m"] == pytest.approx([25.0, 75.0, 110.0])
+    assert b["n_e8"][:2] == pytest.approx([n, 1.1 ** (5 / 3) * n], rel=1e-9)
+    assert math.isnan(b["n_e8"][2]) and math.isnan(b["depth_m"][2])

@@ -120,3 +120,47 @@ def test_friction_once_per_particle_or_once_per_wall_pair(height):
         assert n == 1
         np.testing.assert_allclose([ax[0], ay[0]], factor * expected, rtol=1e-12)
         np.testing.assert_allclose([fx, fy], 2.0 * factor * expected, rtol=1e-12)
+
+
+def test_an_effect_computes_what_it_declares_and_a_scene_needs_what_its_effects_use():
+    """``computes`` is what an effect's particle_pass writes (owned and halo
+    rows [lo, hi), nothing else), checked on every registered effect that
+    declares it; a scene naming wall_pressure (uses p) without pressure is
+    refused naming the field; a declared field that is not a particle field
+    is refused at registration."""
+    import types
+    import numpy as np
+    from mpisph.effects.registry import register
+    from mpisph.params import SceneError
+    from mpisph.particles import FLOAT_FIELDS, Fluid
+    from mpisph.scene import from_dict
+    sc = load(CASES / "dam_break.toml")
+    declaring = [cls for cls in effects.EFFECTS.values() if cls.computes]
+    assert {"pressure", "artificial_viscosity"} <= {cls.name for cls in declaring}
+    for cls in declaring:
+        f = Fluid(8)
+        f.n_owned = f.n_total = 8
+        f.rho[:8] = 1000.0 * (1 + 0.001 * np.arange(8))
+        for name in FLOAT_FIELDS:
+            if name not in ("x", "y", "vx", "vy", "rho", "mass"):
+                getattr(f, name)[:8] = np.nan
+        cls(sc).particle_pass(types.SimpleNamespace(fluid=f), 2, 6)
+        for name in FLOAT_FIELDS:
+            a = getattr(f, name)[:8]
+            if name in cls.computes:
+                assert np.all(np.isfinite(a[2:6])) and np.all(np.isnan(a[[0, 1, 6, 7]])), (cls.name, name)
+            elif name not in ("x", "y", "vx", "vy", "rho", "mass"):
+                assert np.all(np.isnan(a)), (cls.name, name, "written but not declared")
+    base = {"walls": {"segments": [[0, 0, 4, 0]]},
+            "fluid": [{"x_min_m": 0, "x_max_m": 4, "y_min_m": 0.05, "y_max_m": 0.5}],
+            "domain": {"x_max_m": 4, "y_min_m": -0.2, "y_max_m": 1.0}}
+    from_dict(dict(base, effects=["pressure", "gravity", "lennard_jones_walls", "wall_pressure"]))
+    with pytest.raises(SceneError, match="'wall_pressure' reads the particle field 'p'.*add 'pressure'"):
+        from_dict(dict(base, effects=["gravity", "lennard_jones_walls", "wall_pressure"]))
+
+    class Typo(effects.Effect):
+        name = "typo_effect"
+        uses = ("pressure",)
+    with pytest.raises(ValueError, match="'pressure' in computes/uses is not a particle field"):
+        register(Typo)
+    assert "typo_effect" not in effects.EFFECTS

@@ -19,6 +19,8 @@ def test_cut_selects_the_window_and_moves_it_to_zero(tmp_path):
             g[k] = x if k == "x" else np.arange(len(x), dtype=float) + {"y": 0, "vx": 10, "vy": 20,
                                                                           "rho": 1000, "mass": 30}[k]
         g["id"] = np.arange(len(x)) + 7
+        h.attrs["meta_json"] = "{}"              # what mpisph.checkpoint.read reads beside the particles
+        h.attrs["scene_resolved"] = "{}"
     c = reach_from_run.cut(path, 100.0, 8.0)
     assert np.allclose(c["x"], [0.0, 4.5, 7.99])           # [x0, x0 + length), shifted by -x0
     assert np.array_equal(c["vx"], [11.0, 12.0, 13.0]) and np.array_equal(c["rho"], [1001.0, 1002.0, 1003.0])

@@ -11,6 +11,11 @@ Each effect class is registered with ``@register`` (effects.registry) and declar
   halo exchange moves the union of the active effects' ``reads`` and nothing
   else;
 * ``reads_walls``: whether it needs wall particles near a slab face;
+* ``computes``: the particle fields its ``particle_pass`` computes (on owned
+  and halo particles) for other effects to read, and ``uses``: those it reads
+  from another effect; a scene is refused unless every field an effect uses
+  is computed by an effect it names (scene.validate), and ``register``
+  refuses a name that is not a particle field (mpisph.particles);
 * ``radius(scene)``: how far it reaches (the halo width is the largest);
 
 and implements some of the hooks that the integrator calls (effects.base:

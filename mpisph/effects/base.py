@@ -8,6 +8,10 @@ class Effect:
     reads_walls = False  # needs the wall particles near slab faces
     # effects this one needs in the scene, with why: the scene is refused without them (scene.validate)
     requires = {}
+    # particle fields its particle_pass computes, on owned and halo particles, for other effects to read
+    computes = ()
+    # fields it reads that another effect computes: the scene is refused unless one of its effects does
+    uses = ()
     # its own TOML section, named as the effect: a dataclass of keys (mpisph.params.bounded for their
     # bounds), None when it has none (effects.registry)
     Params = None

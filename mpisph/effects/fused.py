@@ -25,6 +25,8 @@ class Fused(Effect):
         self.name = "+".join(p.name for p in parts)
         self.reads = tuple(dict.fromkeys(f for p in parts for f in p.reads))
         self.reads_walls = any(p.reads_walls for p in parts)
+        self.computes = tuple(dict.fromkeys(f for p in parts for f in p.computes))
+        self.uses = tuple(dict.fromkeys(f for p in parts for f in p.uses))
 
     def parts(self):
         return self._parts

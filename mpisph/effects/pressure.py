@@ -8,6 +8,7 @@ from .registry import register
 @register
 class Pressure(Effect):
     name = "pressure"
+    computes = ("p", "pr")      # E3's pressure and p / rho^2 (integrate.tait_pressure_factor)
     reads = ("x", "y", "vx", "vy", "rho", "mass")
 
     def __init__(self, scene):

@@ -7,6 +7,8 @@ dataclass, ``Params`` (its TOML section, named as the effect), beside its code; 
 field of the Scene and checks its declared bounds where the scene names the
 effect.
 """
+from ..particles import FLOAT_FIELDS
+
 EFFECTS = {}
 
 
@@ -16,6 +18,10 @@ def register(cls):
         raise ValueError(f"{cls.__name__} has no name")
     if EFFECTS.get(cls.name, cls) is not cls:
         raise ValueError(f"two effects are named {cls.name!r}: {EFFECTS[cls.name].__name__} and {cls.__name__}")
+    unknown = [f for f in tuple(cls.computes) + tuple(cls.uses) if f not in FLOAT_FIELDS]
+    if unknown:
+        raise ValueError(f"{cls.__name__}: {unknown[0]!r} in computes/uses is not a particle field "
+                         f"(mpisph.particles.FLOAT_FIELDS)")
     EFFECTS[cls.name] = cls
     return cls
 

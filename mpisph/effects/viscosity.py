@@ -10,6 +10,7 @@ from .registry import register
 @register
 class ArtificialViscosity(Effect):
     name = "artificial_viscosity"
+    computes = ("c",)           # the local sound speed (integrate.sound_speed)
     reads = ("x", "y", "vx", "vy", "rho", "mass")
 
     def __init__(self, scene):

@@ -19,7 +19,7 @@ from .registry import register
 class WallPressure(TalliedForce):
     name = "wall_pressure"
     reads_walls = True
-    requires = {"pressure": "reads p, which the pressure effect computes"}
+    uses = ("p",)
 
     def __init__(self, scene):
         super().__init__(scene)

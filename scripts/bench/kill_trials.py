@@ -33,12 +33,11 @@ import sys
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
-from mpisph import checkpoint  # noqa: E402
+from mpisph import checkpoint, readers  # noqa: E402
 from mpisph.launch import mpiexec  # noqa: E402
 
 SCENE = ROOT / "tests" / "restart" / "channel_restart.toml"
@@ -76,16 +75,14 @@ def run(ranks, scene, *args, timeout=900):
 
 def records(folder):
     """(time, {dataset: rows}) of the records profiles.h5 counts."""
-    with h5py.File(folder / "profiles.h5", "r") as h:
-        k = int(h.attrs["records"])
-        return h["time"][:k], {n: h[n][:k] for n in ("depth", "velocity", "discharge")}
+    d = readers.profiles(folder / "profiles.h5")
+    return d["time"], {n: d[n] for n in ("depth", "velocity", "discharge")}
 
 
 def last_snapshot(folder):
-    with h5py.File(folder / "snapshots.h5", "r") as h:
-        g = h[sorted(k for k in h if k.startswith("snap_"))[-1]]
-        o = np.argsort(g["id"][:])
-        return float(g.attrs["time_s"]), {k: g[k][:][o] for k in ("id", "x", "y", "vx", "vy", "rho")}
+    t, snap = readers.snapshots(folder / "snapshots.h5", ("id", "x", "y", "vx", "vy", "rho"), last=1)[0]
+    o = np.argsort(snap["id"])
+    return t, {k: a[o] for k, a in snap.items()}
 
 
 def same(a, b):

@@ -31,12 +31,11 @@ import time
 import tomllib
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from mpisph import calibration as cal  # noqa: E402
-from mpisph import paper_reach  # noqa: E402
+from mpisph import checkpoint, paper_reach  # noqa: E402
 
 
 def pick_row(ap, key):
@@ -49,11 +48,9 @@ def pick_row(ap, key):
 
 def cut(path, x0, length):
     """The checkpoint's particles with x0 <= x < x0 + length, shifted by -x0."""
-    with h5py.File(path, "r") as h:
-        p = h["particles"]
-        x = p["x"][:]
-        sel = (x >= x0) & (x < x0 + length)
-        out = {k: p[k][:][sel] for k in ("x", "y", "vx", "vy", "rho", "mass")}
+    p = {k: a for k, a in checkpoint.read(path)[2].items() if k in ("x", "y", "vx", "vy", "rho", "mass")}
+    sel = (p["x"] >= x0) & (p["x"] < x0 + length)
+    out = {k: a[sel] for k, a in p.items()}
     out["x"] = out["x"] - x0
     out["id"] = np.arange(len(out["x"]), dtype=np.int64)
     return out
