@@ -1,7 +1,7 @@
 """Fed channels against their targets: the table of docs/channels.csv and its figure.
 
     .venv/bin/python scripts/channels.py RUN:N_TARGET[:N_REACH] ... [--window-s 20] [--tol 0.02]
-        [--csv docs/channels.csv] [--png docs/channels.png]
+        [--csv docs/channels.csv] [--png docs/channels.png] [--keep docs/channels.csv]
 
 Each RUN is a channel's run folder (inflow, outflow, ``profiles.h5``), or
 ``STATIONS.csv=SCENE.toml``, an earlier run's station table (scripts/profiles.py
@@ -32,7 +32,9 @@ The scene stored in ``profiles.h5`` gives q, dx, the bed model (``manning``:
 the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough;
 ``+reinit`` where the hydrostatic re-initialisation ran, ``+buffer`` where
 the outlet had its buffer).
-Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
+With ``--keep CSV``, the rows of an earlier table whose runs are not given
+stay in the table (a run folder need not outlive its reading), and a given
+run replaces its row.  Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
 against D_a by model, with the reaches' n beside them.
 """
 import argparse
@@ -120,6 +122,25 @@ def analyse_run(run, n_target, n_reach, window_s, tol, clearance=OUTLET_CLEARANC
                 run=str(run))
 
 
+def read_csv(path):
+    """The rows of a table this script wrote (COLUMNS; numbers as floats, NaN
+    where empty), so that rows of runs no longer on disk can be kept."""
+    text = ("model", "window_s", "reach_m", "run")
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    missing = [k for k in COLUMNS if rows and k not in rows[0]]
+    if missing:
+        raise ProfileError(f"{path}: no column {missing[0]!r}; expected {', '.join(COLUMNS)}")
+    return [{k: (r[k] if k in text else float(r[k] or "nan")) for k in COLUMNS} for r in rows]
+
+
+def merge(kept, rows):
+    """The kept rows, each replaced by the new row of the same run, then the new runs' rows."""
+    new = {r["run"]: r for r in rows}
+    out = [new.pop(r["run"], r) for r in kept]
+    return out + [r for r in rows if r["run"] in new]
+
+
 def write_csv(rows, path):
     with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS)
@@ -174,15 +195,20 @@ def relation(rows, model="manning"):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("runs", nargs="+", help="RUN:N_TARGET[:N_REACH]")
+    ap.add_argument("runs", nargs="*", help="RUN:N_TARGET[:N_REACH]")
     ap.add_argument("--window-s", type=float, default=20.0, help="the last this many seconds of records (default 20)")
     ap.add_argument("--tol", type=float, default=0.02, help="uniformity of the reach's 10 m depths (default 0.02)")
     ap.add_argument("--outlet-clearance", type=float, default=OUTLET_CLEARANCE_M, metavar="M",
                     help=f"the uniform reach ends this far above the outlet (default {OUTLET_CLEARANCE_M:g} m)")
     ap.add_argument("--csv"), ap.add_argument("--png")
+    ap.add_argument("--keep", metavar="CSV",
+                    help="start from this table's rows (runs no longer on disk), each replaced by a run given here "
+                         "of the same name; the summary, --csv and --png then cover them all")
     ap.add_argument("--trend", nargs=2, type=float, metavar=("X_A", "X_B"),
                     help="also print n over [X_A, X_B) m in each of the last eight 10 s windows (is it steady?)")
     a = ap.parse_args(argv)
+    if not a.runs and not a.keep:
+        ap.error("give at least one RUN:N_TARGET[:N_REACH], or --keep CSV")
     rows = []
     for spec in a.runs:
         run, n_target, n_reach = parse_spec(spec)
@@ -202,6 +228,12 @@ def main(argv=None):
               f"reach {r['reach_m']} m, spread {r['spread_pct']:.2f} %, drift {r['drift_pct']:+.2f} %, "
               f"push {r['push_pct']:+.1f} % and release {r['release_pct']:+.1f} % of the pull, "
               f"n_balance {r['n_balance']:.5g}")
+    if a.keep:
+        try:
+            rows = merge(read_csv(a.keep), rows)
+        except (OSError, ProfileError) as exc:
+            sys.stderr.write(f"channels.py: error: --keep {a.keep}: {exc}\n")
+            return 2
     for model in sorted({r["model"] for r in rows if r["model"].startswith("manning")}):
         rel = relation(rows, model)
         if not rel:

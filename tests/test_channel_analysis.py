@@ -207,3 +207,20 @@ def test_trend_reads_the_n_of_each_window_and_bin_means_the_n_of_each_bin():
     assert b["x_m"] == pytest.approx([25.0, 75.0, 110.0])
     assert b["n_e8"][:2] == pytest.approx([n, 1.1 ** (5 / 3) * n], rel=1e-9)
     assert math.isnan(b["n_e8"][2]) and math.isnan(b["depth_m"][2])
+
+
+def test_channels_table_keeps_the_rows_of_runs_no_longer_on_disk(tmp_path):
+    """scripts/channels.py --keep: the committed docs/channels.csv read back
+    and written again is the same text (every value survives), and a run
+    given again replaces its row in place while a new run is appended."""
+    from conftest import ROOT
+    ch = script("channels")
+    kept = ch.read_csv(ROOT / "docs" / "channels.csv")
+    assert len(kept) >= 5 and all(isinstance(r["n_channel"], float) for r in kept)
+    ch.write_csv(kept, tmp_path / "again.csv")
+    assert (tmp_path / "again.csv").read_text() == (ROOT / "docs" / "channels.csv").read_text()
+    again = dict(kept[1], n_channel=0.5)
+    new = dict(kept[0], run="runs/ch/NEW")
+    merged = ch.merge(kept, [new, again])
+    assert [r["run"] for r in merged] == [r["run"] for r in kept] + ["runs/ch/NEW"]
+    assert merged[1]["n_channel"] == 0.5 and merged[0] is kept[0]
