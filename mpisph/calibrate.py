@@ -1,8 +1,8 @@
 """``mpisph calibrate``: the C_rough that gives a target Manning n, found by
 short periodic-reach runs.
 
-E31 alone recovers the paper's own C_rough only to about 20 % (median), so
-this iterates: run a periodic reach at the target depth with a trial C_rough,
+E31 alone does not recover the paper's own C_rough (docs/log/calibrate.md,
+"E31's first guess against the paper's own C_rough"), so this iterates: run a periodic reach at the target depth with a trial C_rough,
 measure its uniform flow (mpisph.analysis: the last quarter of the run must be
 steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough, until
 |n_sim / n_target - 1| <= tol.  The start is the calibrated model's own
@@ -10,9 +10,8 @@ relation (mpisph.calibration.c_rough_balance; E31 where it gives none).  The
 steps of the first two runs keep the run's measured band deficit V - v_b
 (mpisph.calibration.balance_step: the E17 friction on the band balances the
 pull, E7); from the third run on, a least-squares line of log n on log C
-through all runs (a small reach measures n only to a few %: measured +-5 % at
-D_a = 0.17, 6 particles deep, where n also saturates near 0.030 for
-C_rough >= 0.021).
+through all runs (a small reach measures n only to a few per cent, and n may
+saturate as C_rough grows: docs/log/calibrate.md, "Why a line through all runs").
 
 Every rank runs the loop (launch it under mpiexec like ``run``): each reach
 is a collective simulation; rank 0 analyses the profiles and broadcasts.

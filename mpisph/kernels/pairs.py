@@ -17,8 +17,8 @@ on the decomposition, nor therefore do its sums; the lane-wise summation
 makes them differ from a sequential sum in the last bits.
 
 The three rows repeat one another on purpose: one row with flags for the
-terms (folded constants) lost its vectorisation in the fused case (44 ms
-against 29 ms per stage on the 100 k channel), so each loop keeps its own
+terms (folded constants) lost its vectorisation in the fused case
+(docs/log/performance.md, "One row with flags"), so each loop keeps its own
 straight-line body.
 """
 from ..jit import prange, vjit
