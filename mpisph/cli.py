@@ -370,16 +370,16 @@ def _report_run_end(comm, scene, sim, folder, last):
     """Rank 0: the marker of a run that ended without error, stopped or complete."""
     from . import output
     st = sim.stepper
+    cost = dict(wall_seconds=sim.wall_seconds, particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
+                timers=sim.timers)         # of this call (a restart's segment), rank 0's phases
     if sim.stopped:
         output.write_marker(folder, "interrupted" if sim.stopped == "signal" else "stopped",
-                            scene=scene.path, t=st.t, step=st.step_count, checkpoint=str(sim.last_checkpoint))
+                            scene=scene.path, t=st.t, step=st.step_count, checkpoint=str(sim.last_checkpoint), **cost)
         print(f"[mpisph] stopped at t = {st.t:.6g} s, step {st.step_count}; "
               f"continue with: mpisph run {scene.path} --restart {folder}", flush=True)
         return
     output.write_marker(folder, "complete", scene=scene.path, ranks=comm.size, numba_threads=_threads(),
-                        particles=sim.n_global, steps=st.step_count, t_end=st.t, wall_seconds=sim.wall_seconds,
-                        particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
-                        final=last, timers=sim.timers)
+                        particles=sim.n_global, steps=st.step_count, t_end=st.t, final=last, **cost)
 
 
 def _threads():

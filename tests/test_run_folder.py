@@ -97,3 +97,6 @@ def test_cli_checkpoint_options_reach_the_run(tmp_path):
     assert checkpoint_steps(tmp_path / "r") == [100, 110]
     marker = json.loads((tmp_path / "r" / "run.json").read_text())
     assert marker["status"] == "stopped" and marker["checkpoint"].endswith("checkpoint_000000110.h5")
+    # the stopped segment's cost: its phases are inside its wall time
+    assert marker["particle_steps_per_second"] > 0 and marker["timers"]
+    assert 0 < sum(marker["timers"].values()) <= marker["wall_seconds"]
