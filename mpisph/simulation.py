@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from . import effects as effects_mod
-from . import geometry, output
+from . import geometry, recorders
 from .kernels import integrate
 from .particles import STATE_FIELDS, Fluid
 from .step import Stepper
@@ -54,9 +54,8 @@ class Simulation:
         self.rebalances = 0
         self._balanced_at = 0        # step of the last check
         self.stepper.before_build.append(self.maybe_rebalance)
-        self._writer = self._prof = self._probes = None
-        self._next_snap = self._next_prof = math.inf
-        self._resume = None          # writer positions from a checkpoint (restore)
+        self._recorders = None       # snapshots, profiles, probes (mpisph.recorders), opened by run()
+        self._resume = None          # the recorders' positions from a checkpoint (restore)
         ck = scene.checkpoint
         self.checkpoint_every_s = ck.interval_s
         self.checkpoint_every_wall_s = ck.wall_interval_s
@@ -97,12 +96,8 @@ class Simulation:
 
     # ------------------------------------------------------------ checkpoints
     def output_state(self):
-        """Where the snapshot and profile writers are (for a checkpoint)."""
-        w, p = self._writer, self._prof
-        return dict(snap_count=w.count if w else 0, snap_index=[list(r) for r in w.index] if w else [],
-                    next_snap=self._next_snap if w else None, prof_count=p.count if p else 0,
-                    next_prof=self._next_prof if p else None,
-                    probes=self._probes.state() if self._probes else None)
+        """Where the recorders are (for a checkpoint): mpisph.recorders.output_state."""
+        return recorders.output_state(self._recorders)
 
     def restore(self, path):
         """Continue from a checkpoint file: particles, time, step, effects, writers.
@@ -193,9 +188,10 @@ class Simulation:
         sc, st, d = self.scene, self.stepper, self.decomp
         whole = t_end is None          # the CLI's call: the final state is always written
         t_end = sc.time.end_s if t_end is None else t_end
-        if write and self.folder is not None and self._writer is None:
-            self._open_writers()
-        out = (self._writer, self._prof, self._probes) if write else (None, None, None)
+        if write and self.folder is not None and self._recorders is None:
+            # they live across calls, so that run(t1); run(t2) appends to one set of files
+            self._recorders = recorders.open_recorders(self, self._resume)
+        out = (self._recorders or []) if write else []
         checkpoints = write and self.folder is not None
         clock = self._start_clock(st)
         self.stopped = None
@@ -208,7 +204,9 @@ class Simulation:
                 self.fluid.vx[0] = math.nan
             self.guard.check()
             clock["psteps"] += self.fluid.n_owned
-            self._record_due(*out)
+            for r in out:
+                if r.due(st.t):
+                    r.write(st.t, st.step_count)
             now = time.perf_counter()
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together
@@ -220,34 +218,8 @@ class Simulation:
                 clock["printed"] = now
             if checkpoints and self._checkpoint_if_due(clock, tick, now):
                 break
-        self._finish(out[0], whole, checkpoints, clock, t_end)
+        self._finish(out[0] if out else None, whole, checkpoints, clock, t_end)
         return self.diag_rows[-1]
-
-    def _open_writers(self):
-        """The snapshot, profile and probe writers, which live across calls, so
-        that run(t1); run(t2) appends to one file.  A restart (self._resume,
-        from restore) appends to the run's files from the checkpoint's
-        positions; a new run writes its first snapshot and record."""
-        sc, st, d, r = self.scene, self.stepper, self.decomp, self._resume
-        self._writer = output.SnapshotWriter(self.folder, sc, d, sc.output.fields, self.walls_global,
-                                             resume=r["snap_index"] if r else None)
-        if r is None:
-            self._writer.write(st.t, st.step_count, self._with_pressure())
-        interval = sc.output.snapshot_interval_s
-        self._next_snap = r["next_snap"] if r and r["next_snap"] is not None else (
-            st.t + interval if interval > 0 else math.inf)
-        if sc.profiles.interval_s > 0:
-            from .profiles import ProfileRecorder
-            self._prof = ProfileRecorder(self.folder, sc, d, resume=r["prof_count"] if r else None,
-                                         counters=self.counters())
-            if r is None:
-                self._prof.record(st.t, self.fluid, self.counters())
-            self._next_prof = r["next_prof"] if r and r["next_prof"] is not None else (
-                st.t + sc.profiles.interval_s)
-        if sc.probes or sc.gauges:
-            from .probes import ProbeRecorder
-            self._probes = ProbeRecorder(self.folder, sc, d, st.t, resume=r.get("probes") if r else None)
-            self._probes.maybe_record(st.t, self.fluid)    # a restart: nothing is due at its checkpoint's t
 
     def _start_clock(self, st):
         """This call's counters: wall clock, steps and particle-steps done, the
@@ -257,18 +229,6 @@ class Simulation:
         self._builds_run0 = st.rebuilds
         return dict(wall0=wall0, printed=wall0, checkpointed=wall0, steps0=st.step_count, psteps=0.0,
                     next_ck=(st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf)
-
-    def _record_due(self, writer, prof, probes):
-        """The snapshot, profile record and probe samples due after this step."""
-        st, sc = self.stepper, self.scene
-        if writer is not None and st.t >= self._next_snap * (1 - 1e-12):
-            writer.write(st.t, st.step_count, self._with_pressure())
-            self._next_snap += sc.output.snapshot_interval_s
-        if prof is not None and st.t >= self._next_prof * (1 - 1e-12):
-            prof.record(st.t, self.fluid, self.counters())
-            self._next_prof += sc.profiles.interval_s
-        if probes is not None:
-            probes.maybe_record(st.t, self.fluid)
 
     def _checkpoint_if_due(self, clock, tick, now):
         """A checkpoint when one is due (simulated time, steps, wall clock, a
@@ -291,14 +251,14 @@ class Simulation:
             return True
         return False
 
-    def _finish(self, writer, whole, checkpoints, clock, t_end):
+    def _finish(self, snapshots, whole, checkpoints, clock, t_end):
         """After the loop: the last diagnostics, the final snapshot and
         checkpoint of a whole run, and the run's totals."""
         st, sc, d = self.stepper, self.scene, self.decomp
         self.diag_rows.append(self.diagnostics())
         at_end = st.t >= sc.time.end_s * (1 - 1e-12)
-        if writer is not None and not self.stopped and writer.index[-1][1] < st.t and (whole or at_end):
-            writer.write(st.t, st.step_count, self._with_pressure())    # the final state
+        if snapshots is not None and not self.stopped and snapshots.last_time() < st.t and (whole or at_end):
+            snapshots.write(st.t, st.step_count)                      # the final state
         if checkpoints and whole and not self.stopped and at_end and st.step_count != self._ck_step:
             # the end state, so that a run with a larger time.end_s goes on from here (its last
             # step was cut to land on end_s, which a run straight to the larger end_s would not do)
@@ -320,7 +280,7 @@ class Simulation:
             out.update(e.counters())
         return out
 
-    def _with_pressure(self):
+    def fluid_with_pressure(self):
         """Fluid with p filled in for the owned particles (for snapshots)."""
         f = self.fluid
         ph = self.scene.physics
