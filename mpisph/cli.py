@@ -51,33 +51,33 @@ def _run_parser(sub):
 
 
 def _design_parser(sub):
-    d = sub.add_parser("design", help="SPH settings (dx, alpha, C_rough) and cost for a channel's q, n and slope")
-    d.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
-    d.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
-    d.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
-    d.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01; with --dx, "
+    ap = sub.add_parser("design", help="SPH settings (dx, alpha, C_rough) and cost for a channel's q, n and slope")
+    ap.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
+    ap.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
+    ap.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
+    ap.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01; with --dx, "
                    "omitted means: the alpha of E30)")
-    d.add_argument("--dx", type=float, help="particle size (m) (default: the dx of E30 at alpha)")
-    d.add_argument("--lengths", type=float, nargs="+", default=[400.0, 1500.0], metavar="L",
+    ap.add_argument("--dx", type=float, help="particle size (m) (default: the dx of E30 at alpha)")
+    ap.add_argument("--lengths", type=float, nargs="+", default=[400.0, 1500.0], metavar="L",
                    help="channel lengths to cost (m)")
-    d.add_argument("--write-scene", metavar="FILE", help="also write a ready scene file")
-    d.add_argument("--scene-kind", choices=("periodic", "channel"), default="periodic",
+    ap.add_argument("--write-scene", metavar="FILE", help="also write a ready scene file")
+    ap.add_argument("--scene-kind", choices=("periodic", "channel"), default="periodic",
                    help="the scene to write: a periodic reach (default) or a channel with inflow and outflow")
-    d.add_argument("--scene-length", type=float, metavar="L", help="length of the written scene (m)")
-    d.add_argument("--model", choices=("manning", "paper"), default="manning",
+    ap.add_argument("--scene-length", type=float, metavar="L", help="length of the written scene (m)")
+    ap.add_argument("--model", choices=("manning", "paper"), default="manning",
                    help="the bed of the written scene: the Manning bed at the target's n (default; "
                         "mpisph.effects.manning), or the paper's E17 friction wall at the printed C_rough")
-    d.add_argument("--inflow-depth-ratio", type=float, default=1.0, metavar="R",
+    ap.add_argument("--inflow-depth-ratio", type=float, default=1.0, metavar="R",
                    help="a channel scene is fed at R times the normal depth (default 1; 0.8-0.85 lets the "
                         "channel find its own depth)")
-    d.add_argument("--scene-end", type=float, metavar="S", help="simulated time of the written scene (s)")
-    d.add_argument("--inflow-profile", metavar="REACH_RUN",
+    ap.add_argument("--scene-end", type=float, metavar="S", help="simulated time of the written scene (s)")
+    ap.add_argument("--inflow-profile", metavar="REACH_RUN",
                    help="feed a channel scene with the velocity profile of this periodic reach's run "
                         "(its last snapshots, layers of dx), scaled to carry q, instead of a uniform one")
-    d.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
+    ap.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
                    help="add the hydrostatic re-initialisation (literal surface) every S seconds of simulated "
                         "time to the written scene (default 0: none; docs/log/channels.md measured 2 s)")
-    d.add_argument("--outflow-buffer", type=float, metavar="M",
+    ap.add_argument("--outflow-buffer", type=float, metavar="M",
                    help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
                         "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")
 
@@ -370,8 +370,9 @@ def _report_run_end(comm, scene, sim, folder, last):
     """Rank 0: the marker of a run that ended without error, stopped or complete."""
     from . import output
     st = sim.stepper
-    cost = dict(wall_seconds=sim.wall_seconds, particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9),
-                timers=sim.timers)         # of this call (a restart's segment), rank 0's phases
+    # this call's cost (a restart's segment), with rank 0's phases
+    cost = dict(wall_seconds=sim.wall_seconds, timers=sim.timers,
+                particle_steps_per_second=sim.particle_steps / max(sim.wall_seconds, 1e-9))
     if sim.stopped:
         output.write_marker(folder, "interrupted" if sim.stopped == "signal" else "stopped",
                             scene=scene.path, t=st.t, step=st.step_count, checkpoint=str(sim.last_checkpoint), **cost)

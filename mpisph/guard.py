@@ -43,9 +43,9 @@ def first_bad(n, x, y, vx, vy, rho, rho_lo, rho_hi):
     for i in range(n):
         if not (np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(vx[i]) and np.isfinite(vy[i])
                 and np.isfinite(rho[i])):
-            return i, 1
+            return i, FINITE
         if rho[i] < rho_lo or rho[i] > rho_hi:
-            return i, 2
+            return i, DENSITY
     return -1, 0
 
 

@@ -48,21 +48,21 @@ class Fused(Effect):
 class PressureViscosity(Fused):
     def __init__(self, pressure, viscosity):
         super().__init__(pressure, viscosity)
-        self.p, self.v = pressure, viscosity
+        self.pressure, self.viscosity = pressure, viscosity
 
     def particle_pass(self, ctx, lo, hi):
-        f, p, v = ctx.fluid, self.p, self.v
+        f, p, v = ctx.fluid, self.pressure, self.viscosity
         integrate.tait_and_sound_speed(lo, hi, f.rho, p.rho0, p.b, p.gamma, p.gamma_int, v.c_s, v.c_exp,
                                        v.c_exp_int, f.p, f.pr, f.c)
 
     def pair_rates(self, ctx, particles):
-        f, nb, p, v = ctx.fluid, ctx.lists, self.p, self.v
+        f, nb, p, v = ctx.fluid, ctx.lists, self.pressure, self.viscosity
         pairs.pressure_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.pr,
                                  f.c, f.mass, p.h, p.kernel, p.support, v.alpha, v.beta,
                                  f.drho, f.ax, f.ay, f.mu_max, v.beta != 0.0)
 
     def dt_limit(self, ctx):
-        return self.v.dt_limit(ctx)
+        return self.viscosity.dt_limit(ctx)
 
 
 class WallForces(Fused):
