@@ -1,4 +1,4 @@
-"""Open channel pieces: inflow discharge, exact mass balance with outflow,
+"""Open channel pieces: inflow discharge, the mass balance with outflow (exact in counts, 1e-12 in mass),
 friction (E17) against Lennard-Jones walls alone."""
 import numpy as np
 import pytest
@@ -94,6 +94,8 @@ def test_injected_discharge_is_the_target(channel):
 
 
 def test_mass_balance_is_exact(channel):
+    """Injected = inside + left, exactly, in particles; in mass within 1e-12
+    relative (the sums of many masses round); no id twice."""
     _, sim, _, balance, _ = channel
     for inj, inside, left, m_inj, m_in, m_left, *_ in balance:
         assert inj == inside + left
