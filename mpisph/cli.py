@@ -315,8 +315,9 @@ def _run_in(comm, scene, args, folder, ck_path):
         return _fail(f"{scene.path}: domain {scene.domain.x_min_m} to {scene.domain.x_max_m} m: {exc}")
     _configure_run(sim, args)
     meta = sim.restore(ck_path) if ck_path else None
+    n_fluid = int(sim.decomp.sum([float(sim.fluid.n_owned)])[0])    # now: a restart's, not the scene's start
     if comm.rank == 0:
-        _announce_run(comm, scene, sim, folder, ck_path, meta)
+        _announce_run(comm, scene, sim, folder, ck_path, meta, n_fluid)
     warn_crowding(comm)
     try:
         last = sim.run()
@@ -353,15 +354,15 @@ def _configure_run(sim, args):
         signal.signal(sig, on_signal)
 
 
-def _announce_run(comm, scene, sim, folder, ck_path, meta):
-    """Rank 0: the "running" marker and the first line of the log."""
+def _announce_run(comm, scene, sim, folder, ck_path, meta, n_fluid):
+    """Rank 0: the "running" marker and the first line of the log (``n_fluid``: the fluid particles now)."""
     from . import output
-    info = dict(scene=scene.path, ranks=comm.size, numba_threads=_threads(), particles=sim.n_global)
+    info = dict(scene=scene.path, ranks=comm.size, numba_threads=_threads(), particles=n_fluid)
     if ck_path:
         info.update(restarted_from=str(ck_path), restart_t=meta["t"], restart_step=meta["step"])
     output.write_marker(folder, "running", **info)
     how = f", restarted from {ck_path} (t = {meta['t']:.6g} s, step {meta['step']})" if ck_path else ""
-    print(f"[mpisph] {scene.name}: {sim.n_global} fluid + {sim.walls_global.n} wall particles, "
+    print(f"[mpisph] {scene.name}: {n_fluid} fluid + {sim.walls_global.n} wall particles, "
           f"{comm.size} rank(s) x {_threads()} thread(s), effects: {', '.join(scene.effects)}{how}",
           flush=True)
 

@@ -75,9 +75,11 @@ def runs(tmp_path_factory):
 def test_restart_on_two_ranks_equals_the_run_that_went_through(runs):
     _, whole, part, _ = runs
     assert checkpoint.latest(part).name == f"checkpoint_{STOP:09d}.h5"
+    n_at_stop = checkpoint.read(checkpoint.latest(part))[2]["x"].size
     r = run2("--restart", part)
     assert r.returncode == 0, r.stderr
     assert "restarted from" in r.stdout
+    assert f": {n_at_stop} fluid + " in r.stdout          # the particles restored, not the scene's start
     assert json.loads((part / "run.json").read_text())["status"] == "complete"
     assert_same_run(whole, part)
 
