@@ -82,6 +82,9 @@ def bin_n_table(d, edges, window_s, n_target):
     lines = [f"| bin ({w[0]:.0f}–{w[1]:.0f} s) | n against the target | beta | release (% of the pull) |",
              "|---|---|---|---|"]
     for i, (x0, x1) in enumerate(zip(edges[:-1], edges[1:])):
+        if not math.isfinite(b["n_e8"][i]):
+            lines.append(f"| {x0:g}–{x1:g} m | dry | – | – |")
+            continue
         rel = momentum_release(d, w, x0, x1)
         lines.append(f"| {x0:g}–{x1:g} m | {pct(b['n_e8'][i], n_target):+.2f} % | {b['beta'][i]:.3f} | "
                      + (f"{100 * rel:+.2f}" if rel is not None else "–") + " |")
