@@ -41,6 +41,11 @@ def pct(a, b):
     return 100.0 * (a / b - 1.0)
 
 
+def signed(v, digits=2):
+    """v with its sign, to ``digits`` decimals, never -0.00."""
+    return f"{round(v, digits) or 0.0:+.{digits}f}"
+
+
 def reach_table(d, reaches, windows, n_target, n_reach, depth_target):
     """Rows of table 1: one per reach, one cell per window."""
     theta, g = bed_angle(d), gravity(d)
@@ -52,8 +57,8 @@ def reach_table(d, reaches, windows, n_target, n_reach, depth_target):
         cells = []
         for w in windows:
             r = reach_n(station_table(d, (t1 - w, t1))[0], x_a, x_b, math.tan(theta), g, theta)
-            against = f"{pct(r['n_e8'], n_reach):+.2f} %" if math.isfinite(n_reach) else "–"
-            cells.append(f"{pct(r['n_e8'], n_target):+.2f} % ({pct(r['depth'], depth_target):+.2f} %; "
+            against = f"{signed(pct(r['n_e8'], n_reach))} %" if math.isfinite(n_reach) else "–"
+            cells.append(f"{signed(pct(r['n_e8'], n_target))} % ({signed(pct(r['depth'], depth_target))} %; "
                          f"{against}; {r['q']:.3f})")
         lines.append(f"| {x_a:g}–{x_b:g} m | " + " | ".join(cells) + " |")
     return lines
@@ -69,7 +74,7 @@ def bins_table(d, edges, window_s, depth_target):
         w = (t1 - 10.0 * k, t1 - 10.0 * (k - 1))
         b = bin_means(station_table(d, w)[0], edges, slope)
         lines.append(f"| {w[0]:.0f}–{w[1]:.0f} s | " + " | ".join(
-            f"{pct(h, depth_target):+.1f}" if math.isfinite(h) else "dry" for h in b["depth_m"]) + " |")
+            signed(pct(h, depth_target), 1) if math.isfinite(h) else "dry" for h in b["depth_m"]) + " |")
     return lines
 
 
@@ -86,8 +91,9 @@ def bin_n_table(d, edges, window_s, n_target):
             lines.append(f"| {x0:g}–{x1:g} m | dry | – | – |")
             continue
         rel = momentum_release(d, w, x0, x1)
-        lines.append(f"| {x0:g}–{x1:g} m | {pct(b['n_e8'][i], n_target):+.2f} % | {b['beta'][i]:.3f} | "
-                     + (f"{100 * rel:+.2f}" if rel is not None else "–") + " |")
+        beta = f"{b['beta'][i]:.3f}" if math.isfinite(b["beta"][i]) else "–"
+        lines.append(f"| {x0:g}–{x1:g} m | {signed(pct(b['n_e8'][i], n_target))} % | {beta} | "
+                     + (signed(100 * rel) if rel is not None else "–") + " |")
     return lines
 
 
@@ -130,7 +136,7 @@ def main(argv=None):
         n_w = [n for t, n in tr if t > float(d["time"][-1]) - windows[0] + 1e-6]
         print(f"n over {reaches[0][0]:g}–{reaches[0][1]:g} m in 10 s windows ending at "
               + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in tr)
-              + (f"; drift over the last {windows[0]:g} s {pct(n_w[-1], n_w[0]):+.2f} %\n" if len(n_w) > 1 else "\n"))
+              + (f"; drift over the last {windows[0]:g} s {signed(pct(n_w[-1], n_w[0]))} %\n" if len(n_w) > 1 else "\n"))
         print("Depth against normal depth (%), bins by centre (m):\n")
         print("\n".join(bins_table(d, edges, windows[0], depth_target)) + "\n")
         print("\n".join(bin_n_table(d, edges, windows[0], a.n_target)))

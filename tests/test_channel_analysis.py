@@ -224,3 +224,39 @@ def test_channels_table_keeps_the_rows_of_runs_no_longer_on_disk(tmp_path):
     merged = ch.merge(kept, [new, again])
     assert [r["run"] for r in merged] == [r["run"] for r in kept] + ["runs/ch/NEW"]
     assert merged[1]["n_channel"] == 0.5 and merged[0] is kept[0]
+
+
+def test_channel_windows_reads_a_channel_at_normal_depth_as_its_target(tmp_path):
+    """scripts/channel_windows.py end to end on a profiles.h5 of a 400 m
+    channel at the target's normal depth throughout: every window and reach
+    reads n, depth and q on target (+0.00 %), the drift is +0.00 %, and a file
+    that is not a profiles file exits 2 with its name."""
+    import json
+    import h5py
+    from conftest import script
+    q, n = 7.26, 0.026
+    h = float(cal.normal_depth(q, n, S0))
+    theta = math.atan(S0)
+    x = np.arange(0.25, 400.0, 0.5)
+    time = np.arange(0.0, 60.01, 0.7)
+    scene = dict(physics=dict(gravity_m_s2=[G * math.sin(theta), -G * math.cos(theta)]),
+                 particles=dict(rho0_kg_m3=1000.0), inflow=dict(discharge_m2s=q), outflow=dict(x_m=400.0))
+    with h5py.File(tmp_path / "profiles.h5", "w") as f:
+        f.attrs["records"] = len(time)
+        f.attrs["scene_json"] = json.dumps(scene)
+        f["time"], f["x"] = time, x
+        shape = (len(time), len(x))
+        f["depth"], f["velocity"], f["discharge"] = np.full(shape, h), np.full(shape, q / h), np.full(shape, q)
+        f["froude"] = np.full(shape, q / h / math.sqrt(G * h))
+    cw = script("channel_windows")
+    import contextlib
+    import io
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert cw.main([str(tmp_path), str(n), str(n)]) == 0
+    text = out.getvalue()
+    assert "| 100–370 m | +0.00 % (+0.00 %; +0.00 %; 7.260)" in text and "| 200–370 m | +0.00 % (+0.00 %;" in text
+    assert "drift over the last 40 s +0.00 %" in text
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "profiles.h5").write_text("not hdf5")
+    assert cw.main([str(tmp_path / "bad"), str(n)]) == 2
