@@ -202,12 +202,16 @@ class Simulation:
             if self._test_nan and st.step_count == self._test_nan[0] and d.rank == self._test_nan[1] \
                     and self.fluid.n_owned:
                 self.fluid.vx[0] = math.nan
+            t0 = time.perf_counter()
             self.guard.check()
+            t1 = time.perf_counter()
             clock["psteps"] += self.fluid.n_owned
             for r in out:
                 if r.due(st.t):
                     r.write(st.t, st.step_count)
             now = time.perf_counter()
+            self.timers["guard"] = self.timers.get("guard", 0.0) + (t1 - t0)
+            self.timers["records"] = self.timers.get("records", 0.0) + (now - t1)
             # rank 0's clock decides (every 10 steps), so that all ranks enter
             # the collective diagnostics together
             tick = st.step_count % 10 == 0
