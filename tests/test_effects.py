@@ -32,7 +32,7 @@ def counted(monkeypatch):
         return _orig(*a)
     monkeypatch.setattr(kwalls, "wall_forces", walls)
     from mpisph.effects import gravity, damping
-    for mod, fname in ((gravity, "add_gravity"), (damping, "add_damping")):
+    for mod, fname in ((gravity, "add_acceleration"), (damping, "add_damping")):
         original = getattr(mod, fname)
 
         def wrapper(*a, _orig=original, _name=fname, **k):
@@ -48,7 +48,7 @@ def test_effect_left_out_is_never_called(counted, left_out):
     scene = load(CASES / "still_water.toml")
     scene.effects = [e for e in scene.effects if e != left_out] + (["friction"] if left_out != "friction" else [])
     run_scene(scene, max_steps=3)
-    names = {"gravity": "add_gravity", "initial_damping": "add_damping", "lennard_jones_walls": "lennard_jones_walls",
+    names = {"gravity": "add_acceleration", "initial_damping": "add_damping", "lennard_jones_walls": "lennard_jones_walls",
              "friction": "friction"}
     kname = PAIR_KERNELS.get(left_out) or names[left_out]
     assert counted[kname] == 0

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from ..params import number_list
 from .base import Effect
-from .gravity import add_gravity
+from ..kernels.integrate import add_acceleration
 from .registry import register
 
 
@@ -34,4 +34,4 @@ class BodyForce(Effect):
         self.ax, self.ay = scene.body_force.a_m_s2
 
     def rates(self, ctx):
-        add_gravity(ctx.fluid.n_owned, self.ax, self.ay, ctx.fluid.ax, ctx.fluid.ay)
+        add_acceleration(ctx.fluid.n_owned, self.ax, self.ay, ctx.fluid.ax, ctx.fluid.ay)

@@ -4,16 +4,9 @@ A sloped channel keeps its bed along x and tilts gravity instead:
 g = 9.81 (sin theta, -cos theta) with tan theta = S0.  Slabs then run
 along the channel axis and depth is measured along y.
 """
+from ..kernels.integrate import add_acceleration
 from .base import Effect
 from .registry import register
-from ..jit import pjit, prange
-
-
-@pjit
-def add_gravity(n, gx, gy, ax, ay):
-    for i in prange(n):
-        ax[i] += gx
-        ay[i] += gy
 
 
 @register
@@ -25,4 +18,4 @@ class Gravity(Effect):
         self.gx, self.gy = scene.physics.gravity_m_s2
 
     def rates(self, ctx):
-        add_gravity(ctx.fluid.n_owned, self.gx, self.gy, ctx.fluid.ax, ctx.fluid.ay)
+        add_acceleration(ctx.fluid.n_owned, self.gx, self.gy, ctx.fluid.ax, ctx.fluid.ay)

@@ -8,6 +8,14 @@ from .vmath import power
 
 
 @pjit
+def add_acceleration(n, gx, gy, ax, ay):
+    """A uniform acceleration (gx, gy) on particles [0, n): gravity, a body force."""
+    for i in prange(n):
+        ax[i] += gx
+        ay[i] += gy
+
+
+@pjit
 def tait_pressure(n, rho, rho0, b, gamma, p):
     """E3 Tait equation of state: p = B ((rho/rho0)^gamma - 1), B = rho0 c_s^2 / gamma."""
     for i in prange(n):
