@@ -137,6 +137,9 @@ def test_an_effect_computes_what_it_declares_and_a_scene_needs_what_its_effects_
     sc = load(CASES / "dam_break.toml")
     declaring = [cls for cls in effects.EFFECTS.values() if cls.computes]
     assert {"pressure", "artificial_viscosity"} <= {cls.name for cls in declaring}
+    # an effect with a particle pass of its own declares what it computes
+    passing = {cls.name for cls in effects.EFFECTS.values() if cls.particle_pass is not effects.Effect.particle_pass}
+    assert passing == {cls.name for cls in declaring}
     for cls in declaring:
         f = Fluid(8)
         f.n_owned = f.n_total = 8
