@@ -50,7 +50,8 @@ class Simulation:
         # when max/mean of the per-rank particle count passes the threshold
         # (checked when the stepper rebuilds its lists, see maybe_rebalance)
         self.rebalance_every = 50
-        self.rebalance_threshold = 1.2
+        # MPISPH_REBALANCE_THRESHOLD: for measuring what the threshold costs (the sums do not depend on it)
+        self.rebalance_threshold = float(os.environ.get("MPISPH_REBALANCE_THRESHOLD", "1.2"))
         self.rebalances = 0
         self._balanced_at = 0        # step of the last check
         self.stepper.before_build.append(self.maybe_rebalance)
