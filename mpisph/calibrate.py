@@ -2,9 +2,10 @@
 short periodic-reach runs.
 
 E31 alone does not recover the paper's own C_rough (docs/log/calibrate.md,
-"E31's first guess against the paper's own C_rough"), so this iterates: run a periodic reach at the target depth with a trial C_rough,
-measure its uniform flow (mpisph.analysis: the last quarter of the run must be
-steady), take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough, until
+"E31's first guess against the paper's own C_rough"), so this iterates: run
+a periodic reach at the target depth with a trial C_rough, measure its
+uniform flow (mpisph.analysis: the last quarter of the run must be steady),
+take n_sim = H^(2/3) S0^(1/2) / V (E8), and update C_rough, until
 |n_sim / n_target - 1| <= tol.  The start is the calibrated model's own
 relation (mpisph.calibration.c_rough_balance; E31 where it gives none).  The
 steps of the first two runs keep the run's measured band deficit V - v_b

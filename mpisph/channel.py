@@ -42,6 +42,9 @@ from .readers import sound_speed_of
 COLUMNS = ("x_m", "bed_m", "wse_m", "wse_sd_m", "egl_m", "egl_sd_m", "depth_m", "depth_sd_m",
            "velocity_m_s", "velocity_sd_m_s", "q_m2_s", "q_sd_m2_s", "froude", "froude_sd", "beta", "records")
 SUB_REACH_M = 10.0          # sub-reach length of the uniformity test and the spread
+# where a channel is read, it ends this far above the outlet: the outlet's free end pushes the
+# water over its last 20-30 m (docs/log/channels.md, 2026-12-20)
+OUTLET_CLEARANCE_M = 30.0
 
 
 class ProfileError(Exception):

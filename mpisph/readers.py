@@ -74,4 +74,3 @@ def probes(path):
                 n = int(g.attrs["records"])
                 out[f"{kind}/{name}"] = dict(attrs=dict(g.attrs), **{k: g[k][:n] for k in g})
     return out
-

@@ -1,7 +1,7 @@
 """A long fed channel read as time means over fixed reaches (channels carrying long waves).
 
     .venv/bin/python scripts/channel_windows.py RUN N_TARGET [N_REACH] [--reach X_A X_B ...]
-        [--windows 40 30 20 10] [--bin-m 20] [--x-from 100] [--md]
+        [--windows 40 30 20 10] [--bin-m 20] [--x-from 100]
 
 The protocol's uniform reach (scripts/channels.py) cannot read a channel whose
 depth swings by several per cent as waves pass; a mean over a fixed reach
@@ -31,10 +31,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import calibration as cal  # noqa: E402
-from mpisph.channel import (ProfileError, bed_angle, bin_means, gravity, momentum_release, read,  # noqa: E402
-                            reach_n, station_table, trend)
-
-OUTLET_CLEARANCE_M = 30.0
+from mpisph.channel import (OUTLET_CLEARANCE_M, ProfileError, bed_angle, bin_means, gravity,  # noqa: E402
+                            momentum_release, read, reach_n, station_table, trend)
 
 
 def pct(a, b):
@@ -134,9 +132,9 @@ def main(argv=None):
         print("\n".join(reach_table(d, reaches, windows, a.n_target, a.n_reach, depth_target)) + "\n")
         tr = trend(d, *reaches[0])
         n_w = [n for t, n in tr if t > float(d["time"][-1]) - windows[0] + 1e-6]
+        drift = f"; drift over the last {windows[0]:g} s {signed(pct(n_w[-1], n_w[0]))} %" if len(n_w) > 1 else ""
         print(f"n over {reaches[0][0]:g}–{reaches[0][1]:g} m in 10 s windows ending at "
-              + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in tr)
-              + (f"; drift over the last {windows[0]:g} s {signed(pct(n_w[-1], n_w[0]))} %\n" if len(n_w) > 1 else "\n"))
+              + ", ".join(f"{t:.0f} s: {n:.5g}" for t, n in tr) + drift + "\n")
         print("Depth against normal depth (%), bins by centre (m):\n")
         print("\n".join(bins_table(d, edges, windows[0], depth_target)) + "\n")
         print("\n".join(bin_n_table(d, edges, windows[0], a.n_target)))

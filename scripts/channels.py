@@ -34,8 +34,8 @@ the Manning bed, coefficient its n; ``paper``: E17, coefficient C_rough;
 the outlet had its buffer).
 With ``--keep CSV``, the rows of an earlier table whose runs are not given
 stay in the table (a run folder need not outlive its reading), and a given
-run replaces its row.  Writes the CSV (the columns of COLUMNS) and a figure of n_channel / n_target
-against D_a by model, with the reaches' n beside them.
+run replaces its row.  Writes the CSV (the columns of COLUMNS) and a figure
+of n_channel / n_target against D_a by model, with the reaches' n beside them.
 """
 import argparse
 import csv
@@ -47,10 +47,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import calibration as cal  # noqa: E402
-from mpisph.channel import (ProfileError, bed_angle, gravity, momentum_release, pressure_push, read,  # noqa: E402
-                            reach_n, station_table, trend, uniform_reach)
+from mpisph.channel import (OUTLET_CLEARANCE_M, ProfileError, bed_angle, gravity,  # noqa: E402
+                            momentum_release, pressure_push, read, reach_n, station_table, trend, uniform_reach)
 
-OUTLET_CLEARANCE_M = 30.0      # the outlet's push reaches 20-30 m upstream (docs/log/channels.md, 2026-12-20)
 COLUMNS = ("q_m2s", "dx_m", "d_a", "model", "coefficient", "n_target", "depth_target_m", "n_reach", "n_channel",
            "depth_channel_m", "window_s", "reach_m", "spread_pct", "n_energy", "drift_pct", "push_pct", "release_pct",
            "n_balance", "run")

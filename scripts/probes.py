@@ -16,6 +16,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from mpisph import readers  # noqa: E402
 
+
 def read(path):
     try:
         return readers.probes(path)

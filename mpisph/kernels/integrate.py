@@ -9,7 +9,7 @@ from .vmath import power
 
 @pjit
 def add_acceleration(n, gx, gy, ax, ay):
-    """A uniform acceleration (gx, gy) on particles [0, n): gravity, a body force."""
+    """A uniform acceleration (gx, gy) on particles [0, n): E2's body force g, or a body force."""
     for i in prange(n):
         ax[i] += gx
         ay[i] += gy
