@@ -398,11 +398,12 @@ def warmup():
     t0 = time.perf_counter()
     paper = [e for e in EFFECTS if e != "manning_friction"]         # one bed model at a time
     manning = [e for e in EFFECTS if e != "friction"]
-    for kernel, effects in (("gaussian", paper), ("wendland_c2", paper), ("gaussian", manning)):
+    for kernel, effects, pair_float in (("gaussian", paper, "float64"), ("wendland_c2", paper, "float64"),
+                                        ("gaussian", manning, "float64"), ("gaussian", paper, "float32")):
         scene = from_dict({
             "effects": effects,
             "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
-            "particles": {"dx_m": 0.1, "kernel": kernel},
+            "particles": {"dx_m": 0.1, "kernel": kernel, "pair_float": pair_float},
             "physics": {"max_speed_m_s": 2.5},          # the default inflow (q = 1 through 0.5 m) runs at 2 m/s
             "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04, "manning_n": 0.02},
             "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45, "vx_m_s": 1.0}],

@@ -40,6 +40,7 @@ class Particles:
     dx_m: float = bounded(0.1, 0, open_lo=True)  # fluid particle spacing
     h_over_dx: float = bounded(1.2, *H_OVER_DX_RANGE)  # smoothing length h / dx (the paper does not state it)
     kernel: str = "gaussian"        # "gaussian" (truncated at 3h, the paper's) or "wendland_c2"
+    pair_float: str = "float64"     # arithmetic of the pressure + viscosity pair loop: "float64" (the paper's) or "float32" (beyond the paper: kernels.pairs.pressure_viscosity32)
     rho0_kg_m3: float = bounded(1000.0, 0, open_lo=True)  # reference density of E3
 
 
@@ -233,6 +234,7 @@ ARRAYS = {"fluid": FluidBlock, "probes": Probe, "gauges": Gauge}     # arrays of
 KERNEL_NAMES = tuple(KERNELS)                    # particles.kernel (kernels.smoothing)
 INTEGRATOR_NAMES = tuple(STAGE_WEIGHTS)          # time.integrator (kernels.integrate)
 FRICTION_COUNTS = ("particle", "pair")
+PAIR_FLOATS = ("float64", "float32")
 
 
 def _typed(path, key, value, default):
@@ -381,6 +383,12 @@ def _validate_walls(scene, path):
     p, w = scene.particles, scene.walls
     if p.kernel not in KERNEL_NAMES:
         raise SceneError(path, "particles.kernel", f"unknown kernel {p.kernel!r}; allowed: {', '.join(KERNEL_NAMES)}")
+    if p.pair_float not in PAIR_FLOATS:
+        raise SceneError(path, "particles.pair_float", f"unknown {p.pair_float!r}; allowed: {', '.join(PAIR_FLOATS)}")
+    if p.pair_float == "float32" and not {"pressure", "artificial_viscosity"} <= set(scene.effects):
+        raise SceneError(path, "particles.pair_float", "\"float32\" is the fused pressure + viscosity loop's: "
+                                                       "it needs both \"pressure\" and \"artificial_viscosity\" "
+                                                       "in effects (or use \"float64\")")
     if not (w.dxc_m >= 0.05 * p.dx_m and w.dxc_m < p.dx_m):
         raise SceneError(path, "walls.dxc_m", f"must satisfy 0.05 dx <= dxc_m < dx with particles.dx_m = {p.dx_m} "
                                               f"(the paper's 0.04 m for 0.1 m; got {w.dxc_m})")

@@ -229,6 +229,54 @@ def test_pair_loops_give_the_brute_force_sums(kernel):
     assert np.all(lean[3] == -1.0)
 
 
+@pytest.mark.parametrize("kernel", [GAUSSIAN, WENDLAND_C2])
+def test_float32_pair_loop_is_the_float64_loop_in_float32(kernel):
+    """pressure_viscosity32 (particles.pair_float = "float32"): the sums of
+    the float64 loop to 1e-6 of their largest value (float32 rounding: 2.4e-7
+    was measured), with and without the beta term; its rows really are
+    float32 (no operand promoted the row to float64, which would make it
+    agree to 1e-12); a subset gets exactly the sums it gets in the whole set."""
+    from mpisph.kernels import pairs
+    p = block_of_particles()
+    n, h, alpha, beta = p["n"], 0.12, 0.05, 0.1
+    support = SUPPORT_OVER_H[kernel] * h
+    nbr, count, _, _ = neighbour_list(p, 1.1 * support, cs=0.55 * support)
+    fields = [p[k] for k in ("x", "y", "vx", "vy", "rho", "pr", "snd", "mass")]
+    k32 = pairs.float32_constants(h, kernel, support, alpha, beta)
+    everyone = np.arange(n, dtype=np.uint32)
+    for with_beta in (True, False):
+        want = [np.zeros(n) for _ in range(4)]
+        got = [np.zeros(n) for _ in range(4)]
+        pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, beta, *want, with_beta)
+        pairs.pressure_viscosity32(everyone, n, nbr, count, *fields, k32, kernel, *got, with_beta)
+        for a, b in zip(got[:3], want[:3]):
+            scale = np.abs(b).max()
+            assert np.abs(a - b).max() <= 1e-6 * scale
+            assert np.abs(a - b).max() > 1e-10 * scale
+        if with_beta:
+            assert np.allclose(got[3], want[3], rtol=1e-6, atol=0) and want[3].max() > 0
+        part = [np.zeros(n) for _ in range(4)]
+        some = everyone[::3].copy()
+        pairs.pressure_viscosity32(some, len(some), nbr, count, *fields, k32, kernel, *part, with_beta)
+        for a, b in zip(part, got):
+            assert np.array_equal(a[some], b[some])
+    if os.environ.get("MPISPH_NOJIT", "0") in ("", "0"):        # compiled: the row's types
+        for sig in pairs._pv_row32.nopython_signatures:
+            assert str(sig.return_type) == "Tuple(float32, float32, float32, int64)"
+
+
+def test_exp_neg32_is_exp_to_one_float32_ulp():
+    """exp_neg32 against numpy's float64 exp: within 2^-23 (one float32 ulp
+    at 1; 1.15e-7 measured) on [-87, 0]; positive and tiny below."""
+    from mpisph.kernels.vmath import exp_neg32
+    x = -np.concatenate([np.linspace(0.0, 87.0, 100001), np.random.default_rng(1).uniform(0, 12, 20000)])
+    x = x.astype(np.float32)
+    got = np.array([exp_neg32(v) for v in x])
+    want = np.exp(x.astype(np.float64))
+    assert np.max(np.abs(got - want) / want) <= 2.0 ** -23
+    assert exp_neg32(np.float32(0.0)) == 1.0 and 0.0 < exp_neg32(np.float32(-100.0)) < 2e-38
+
+
 def test_exp_neg_is_exp_to_one_ulp():
     from mpisph.kernels.vmath import exp_neg, power
     x = -np.concatenate([np.linspace(0.0, 708.0, 200001), np.random.default_rng(1).uniform(0, 12, 20000)])

@@ -114,6 +114,24 @@ def test_manning_bed_two_ranks_equal_one_rank(tmp_path):
     assert one["vx"].mean() < plain["vx"].mean() - 1e-3
 
 
+def test_float32_pair_loop_two_ranks_equal_one_rank(tmp_path):
+    """particles.pair_float = "float32": a row's float32 sums are taken in
+    the row's order, which no decomposition changes, so 2 ranks give the
+    1-rank state bitwise. The state is not the float64 one (the loop ran in
+    float32) but stays near it after 300 steps: positions within 1e-7 m,
+    velocities 3e-6 m/s, densities 1e-4 kg/m^3 (7e-9, 2.4e-7 and 6e-6 were
+    measured)."""
+    opts = ("particles.pair_float=float32",)
+    one = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, *opts)
+    two = state(tmp_path, 2, CASES / "periodic_channel_small.toml", 300, "rebalance_every=10", *opts)
+    assert_same(one, two)
+    wide = state(tmp_path, 1, CASES / "periodic_channel_small.toml", 300, tag="float64")
+    assert np.array_equal(one["id"], wide["id"])
+    for k, tol in (("x", 1e-7), ("y", 1e-7), ("vx", 3e-6), ("vy", 3e-6), ("rho", 1e-4)):
+        d = np.abs(one[k] - wide[k]).max()
+        assert 0 < d < tol, (k, d)
+
+
 @pytest.mark.parametrize("outlet", [(), ("outflow.x_m=1.5", "outflow.buffer_m=0.45")], ids=["plain", "buffer"])
 def test_manning_channel_two_ranks_equal_one_rank(tmp_path, outlet):
     """A channel filling from its inlet with the Manning bed in place of E17:

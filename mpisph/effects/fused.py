@@ -49,6 +49,11 @@ class PressureViscosity(Fused):
     def __init__(self, pressure, viscosity):
         super().__init__(pressure, viscosity)
         self.pressure, self.viscosity = pressure, viscosity
+        # particles.pair_float: the float32 loop's constants, rounded once (None: float64)
+        self.k32 = None
+        if pressure.scene.particles.pair_float == "float32":
+            self.k32 = pairs.float32_constants(pressure.h, pressure.kernel, pressure.support,
+                                               viscosity.alpha, viscosity.beta)
 
     def particle_pass(self, ctx, lo, hi):
         f, p, v = ctx.fluid, self.pressure, self.viscosity
@@ -57,6 +62,11 @@ class PressureViscosity(Fused):
 
     def pair_rates(self, ctx, particles):
         f, nb, p, v = ctx.fluid, ctx.lists, self.pressure, self.viscosity
+        if self.k32 is not None:
+            pairs.pressure_viscosity32(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho,
+                                       f.pr, f.c, f.mass, self.k32, p.kernel, f.drho, f.ax, f.ay, f.mu_max,
+                                       v.beta != 0.0)
+            return
         pairs.pressure_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.pr,
                                  f.c, f.mass, p.h, p.kernel, p.support, v.alpha, v.beta,
                                  f.drho, f.ax, f.ay, f.mu_max, v.beta != 0.0)

@@ -20,9 +20,18 @@ The three rows repeat one another on purpose: one row with flags for the
 terms (folded constants) lost its vectorisation in the fused case
 (docs/log/performance.md, "One row with flags"), so each loop keeps its own
 straight-line body.
+
+:func:`pressure_viscosity32` is the fused loop in float32 arithmetic
+(``particles.pair_float = "float32"``, beyond the paper): the particle
+arrays stay float64; each pair's offset is taken in float64 and then
+rounded (so positions far from the origin lose nothing), and every other
+operation of the pair, and a row's sums, are float32.  The row's sums are
+added to the float64 rates.
 """
+import numpy as np
+
 from ..jit import prange, vjit
-from .smoothing import GAUSSIAN, WENDLAND_C2, f_r2
+from .smoothing import GAUSSIAN, WENDLAND_C2, f_r2, f_r2_32, f_r2_constants
 from .vmath import f64_as_i64, i64_as_f64
 
 
@@ -190,3 +199,73 @@ def artificial_viscosity(particles, n, nbr, count, x, y, vx, vy, rho, snd, mass,
         ax[i] += r[0]
         ay[i] += r[1]
         mu_max[i] = i64_as_f64(r[2])
+
+
+def float32_constants(h, kernel, support, alpha, beta):
+    """The constants of :func:`pressure_viscosity32`'s rows, rounded once to
+    float32: (h, (0.1 h)^2, support^2, F's coef, 1/h^2, 1/h, alpha, beta)."""
+    coef, inv_h2, inv_h = f_r2_constants(h, kernel)
+    return (np.float32(h), np.float32(0.01 * h * h), np.float32(support * support), coef, inv_h2, inv_h,
+            np.float32(alpha), np.float32(beta))
+
+
+@vjit(parallel=False)
+def _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, kernel, with_beta):
+    """:func:`_pv_row` in float32 (see pressure_viscosity32); ``k32`` from :func:`float32_constants`."""
+    h, eta2, support2, coef, inv_h2, inv_h, alpha, beta = k32
+    zero = np.float32(0.0)
+    half = np.float32(0.5)
+    xi = x[i]
+    yi = y[i]
+    vxi = np.float32(vx[i])
+    vyi = np.float32(vy[i])
+    pr_i = np.float32(pr[i])
+    c_i = np.float32(snd[i])
+    rho_i = np.float32(rho[i])
+    s_rho = zero
+    s_ax = zero
+    s_ay = zero
+    m_bits = 0
+    for m in range(count[i]):
+        j = nbr[i, m]
+        x_ij = np.float32(xi - x[j])            # the offset in float64, then rounded
+        y_ij = np.float32(yi - y[j])
+        r2 = x_ij * x_ij + y_ij * y_ij
+        f_ij = f_r2_32(r2, coef, inv_h2, inv_h, kernel) if r2 < support2 else zero
+        m_j = np.float32(mass[j])
+        vr = (vxi - np.float32(vx[j])) * x_ij + (vyi - np.float32(vy[j])) * y_ij
+        s_rho += m_j * vr * f_ij                                      # E1
+        if with_beta:
+            mu = h * vr / (r2 + eta2)                                 # E5
+            pi_ij = (-alpha * half * (c_i + np.float32(snd[j])) * mu + beta * mu * mu) / (half * (rho_i + np.float32(rho[j])))
+        else:
+            pi_ij = -alpha * h * vr * (c_i + np.float32(snd[j])) / ((r2 + eta2) * (rho_i + np.float32(rho[j])))
+        c_ij = m_j * (pr_i + np.float32(pr[j]) + (pi_ij if vr < zero else zero)) * f_ij   # E2
+        s_ax -= c_ij * x_ij
+        s_ay -= c_ij * y_ij
+        if with_beta:
+            m_bits = max(m_bits, f64_as_i64(np.float64(-mu) if (vr < zero and r2 < support2) else 0.0))
+    return s_rho, s_ax, s_ay, m_bits
+
+
+@vjit
+def pressure_viscosity32(particles, n, nbr, count, x, y, vx, vy, rho, pr, snd, mass,
+                         k32, kernel, drho, ax, ay, mu_max, with_beta=True):
+    """:func:`pressure_viscosity` with each pair in float32 arithmetic (the
+    module docstring); the constants ``k32`` from :func:`float32_constants`."""
+    for s in prange(n):
+        i = particles[s]
+        if kernel == GAUSSIAN:
+            if with_beta:
+                r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, GAUSSIAN, True)
+            else:
+                r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, GAUSSIAN, False)
+        elif with_beta:
+            r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, WENDLAND_C2, True)
+        else:
+            r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, WENDLAND_C2, False)
+        drho[i] += r[0]
+        ax[i] += r[1]
+        ay[i] += r[2]
+        if with_beta:
+            mu_max[i] = i64_as_f64(r[3])

@@ -13,8 +13,10 @@ and predicts perfectly):
 """
 import math
 
+import numpy as np
+
 from ..jit import VECTOR_FASTMATH, jit
-from .vmath import exp_neg
+from .vmath import exp_neg, exp_neg32
 
 GAUSSIAN = 0
 WENDLAND_C2 = 1
@@ -67,3 +69,21 @@ def f_r2(r2, h, kernel):
         return -2.0 / (math.pi * h2 * h2) * exp_neg(-r2 * (1.0 / h2))
     t = 1.0 - 0.5 * math.sqrt(r2) / h
     return -35.0 / (4.0 * math.pi * h2 * h2) * t * t * t
+
+
+def f_r2_constants(h, kernel):
+    """(coef, 1/h^2, 1/h) in float32 for :func:`f_r2_32`: F = coef exp(-r^2/h^2)
+    (Gaussian) or coef (1 - r/(2h))^3 (Wendland C2), rounded once."""
+    h2 = h * h
+    coef = -2.0 / (math.pi * h2 * h2) if kernel == GAUSSIAN else -35.0 / (4.0 * math.pi * h2 * h2)
+    return np.float32(coef), np.float32(1.0 / h2), np.float32(1.0 / h)
+
+
+@jit(error_model="numpy", fastmath=set(VECTOR_FASTMATH))
+def f_r2_32(r2, coef, inv_h2, inv_h, kernel):
+    """:func:`f_r2` in float32 arithmetic (float32 arguments, constants from
+    :func:`f_r2_constants`); the same masking by the caller."""
+    if kernel == GAUSSIAN:
+        return coef * exp_neg32(-r2 * inv_h2)
+    t = np.float32(1.0) - np.float32(0.5) * np.sqrt(r2) * inv_h
+    return coef * t * t * t

@@ -12,6 +12,10 @@ two put together in the exponent bits.  Its relative error against
 It is compiled with ``fastmath={"contract"}`` only: reassociation would
 undo the reduction's ``k ln2_hi + k ln2_lo`` split.  A pair loop compiled
 with wider flags inlines it with its own flags kept.
+
+:func:`exp_neg32` is the same in float32 (for the float32 pair loop,
+``particles.pair_float``): a degree-7 polynomial, ln 2 split to 16 bits,
+the power of two in float32's exponent bits; every operation in float32.
 """
 import math
 
@@ -49,6 +53,22 @@ def i64_as_f64(typingctx, i):
     return types.float64(types.int64), codegen
 
 
+@intrinsic
+def f32_as_i32(typingctx, x):
+    """The bits of a float32 as an int32 (no conversion)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+    return types.int32(types.float32), codegen
+
+
+@intrinsic
+def i32_as_f32(typingctx, i):
+    """An int32's bits read as a float32 (no conversion)."""
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.FloatType())
+    return types.float32(types.int32), codegen
+
+
 C13, C12, C11, C10, C9, C8, C7, C6, C5, C4, C3, C2, C1, C0 = TAYLOR
 
 
@@ -83,6 +103,37 @@ def exp_neg(x):
     # exponent field stays valid (2^-1022 times p underflows to about 0)
     kb = f64_as_i64(max(k, -1022.0) + SHIFT) - f64_as_i64(SHIFT)
     return p * i64_as_f64((kb + 1023) << 52)
+
+
+LOG2E_32 = np.float32(LOG2E)
+LN2_HI_32 = np.float32(0.693145751953125)   # ln 2 to 16 bits, so k ln2_hi is exact in float32 for |k| < 2^8
+LN2_LO_32 = np.float32(0.6931471805599453 - 0.693145751953125)
+SHIFT_32 = np.float32(12582912.0)           # 1.5 * 2^23: k + SHIFT_32 holds the integer k in its low bits
+HALF_32 = np.float32(0.5)
+K_MIN_32 = np.float32(-126.0)
+D7, D6, D5, D4, D3, D2, D1, D0 = (np.float32(1.0 / math.factorial(n)) for n in range(7, -1, -1))
+
+
+@jit(fastmath={"contract"})
+def exp_neg32(x):
+    """exp(x) of a float32 x in [-87, 0], in float32 arithmetic, branch-free
+    (below -87: positive, under 2e-38): :func:`exp_neg` with a degree-7
+    polynomial (its truncation, r^8 / 8! < 6e-9, is below float32's last place)."""
+    k = np.floor(x * LOG2E_32 + HALF_32)
+    r = x - k * LN2_HI_32
+    r = r - k * LN2_LO_32
+    r4 = (r * r) * (r * r)
+    hi = D7
+    hi = hi * r + D6
+    hi = hi * r + D5
+    hi = hi * r + D4
+    lo = D3
+    lo = lo * r + D2
+    lo = lo * r + D1
+    lo = lo * r + D0
+    p = lo + r4 * hi
+    kb = f32_as_i32(max(k, K_MIN_32) + SHIFT_32) - f32_as_i32(SHIFT_32)
+    return p * i32_as_f32(np.int32((kb + np.int32(127)) << np.int32(23)))
 
 
 @jit

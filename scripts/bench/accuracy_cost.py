@@ -29,6 +29,12 @@ memory is its own):
   10 s and the Manning reach of the row below, each against its own smallest
   coefficient and against the references; the RK3 rungs are the ``steps``
   ladder's;
+* ``pair_float``: ``particles.pair_float = "float32"`` (the pressure +
+  viscosity pair loop in float32) against float64, at the Courant 0.3 that
+  ``mpisph design`` writes: the dam break at a/20 and a/40 (the float32
+  front against the float64 one, ``err_self``, and both against the
+  experiment), still water at H/20 for 10 s, and the reach of the row below
+  with the paper's wall and with the Manning bed;
 * ``reach``: the periodic uniform-flow reach of scripts/paper/table1.py for the
   Table 1 row C_rough = 0.004, q = 2 m^2/s (H = 0.593 m, n = 0.0213), 8 m
   long, 4 relaxation times, with the calibrated model (Gaussian, h = 1.5 dx)
@@ -81,6 +87,7 @@ def dam_break_scene(spec):
     sc.walls.dxc_m = 0.4 * dx
     sc.time.cfl = spec.get("cfl", sc.time.cfl)
     sc.time.integrator = spec.get("integrator", sc.time.integrator)
+    sc.particles.pair_float = spec.get("pair_float", sc.particles.pair_float)
     b = sc.fluid[0]
     b.x_min_m, b.x_max_m, b.y_min_m, b.y_max_m = dx / 2, A + dx / 2, dx / 2, 2 * A + dx / 2
     return sc
@@ -99,6 +106,7 @@ def still_water_scene(spec):
     sc.time.end_s = spec.get("end_s", 3.0)
     sc.time.cfl = spec.get("cfl", sc.time.cfl)
     sc.time.integrator = spec.get("integrator", sc.time.integrator)
+    sc.particles.pair_float = spec.get("pair_float", sc.particles.pair_float)
     for name, period in (("density_filter", spec.get("filter")), ("hydrostatic_reinit", spec.get("reinit"))):
         if period:
             sc.effects = list(sc.effects) + [name]
@@ -129,6 +137,12 @@ def error_against_finest(rows):
         ladder = [r for r in rows if r["ladder"] == name]
         if len(ladder) >= 2:
             _against(ladder, min(ladder, key=lambda r: r["cfl"]))
+    for name in {r["ladder"] for r in rows if r["ladder"].startswith("pair_float dam_break")}:
+        # the float32 ladder: against its float64 run
+        ladder = [r for r in rows if r["ladder"] == name]
+        wide = [r for r in ladder if r["pair_float"] == "float64"]
+        if len(ladder) >= 2 and wide:
+            _against(ladder, wide[0])
     ladder = [r for r in rows if r["ladder"] == "dam_break dx"]
     if len(ladder) >= 2:
         _against(ladder, max(ladder, key=lambda r: r["res"]))
@@ -181,7 +195,8 @@ def reach_scene(spec):
     text = row_reach_scene(row, spec["dx"], spec["h_over_dx"], 8.0, 4.0, "accuracy_cost_reach",
                            kernel=spec["kernel"], bed_model=spec.get("bed_model", "paper"))
     settings = ([f"time.cfl={spec['cfl']}"] if "cfl" in spec else []) + (
-        [f'time.integrator="{spec["integrator"]}"'] if "integrator" in spec else [])
+        [f'time.integrator="{spec["integrator"]}"'] if "integrator" in spec else []) + (
+        [f'particles.pair_float="{spec["pair_float"]}"'] if "pair_float" in spec else [])
     if settings:
         from mpisph.scene import with_settings
         text = with_settings(text, settings, "accuracy_cost.py")
@@ -308,6 +323,18 @@ def ladders(names, quick):
                 runs.append(dict(sym, ladder="steps reach manning symplectic", case="reach", dx=0.1, alpha=0.01,
                                  res=10.0, kernel="gaussian", h_over_dx=H_OVER_DX, bed_model="manning",
                                  label=f"reach manning symplectic cfl {cfl}"))
+    if "pair_float" in names:
+        # particles.pair_float (issue 30 item 3): float32 against float64 at design's Courant 0.3
+        for pf in ("float64", "float32"):
+            k = dict(pair_float=pf, cfl=0.3)
+            runs.append(dict(k, ladder="pair_float dam_break", case="dam_break", res=20, label=f"a/20 {pf}"))
+            runs.append(dict(k, ladder="pair_float dam_break a/40", case="dam_break", res=40, label=f"a/40 {pf}"))
+            runs.append(dict(k, ladder="pair_float still_water", case="still_water", res=20, end_s=10.0,
+                             label=f"H/20 10 s {pf}"))
+            for model in ("manning", "paper") if not quick else ():     # --quick: the dam break and still water
+                runs.append(dict(k, ladder=f"pair_float reach {model}", case="reach", dx=0.1, alpha=0.01,
+                                 res=10.0, kernel="gaussian", h_over_dx=H_OVER_DX, bed_model=model,
+                                 label=f"reach {model} {pf}"))
     if "reach" in names:
         for kernel, hdx in REACH_MODELS:
             for dx, alpha in ((0.1, 0.01), (0.075, 0.01), (0.06, 0.01), (0.075, "E30")):
@@ -394,7 +421,8 @@ def markdown(rows):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
-                    choices=["dam_break", "still_water", "options", "reach", "steps", "integrator"])
+                    choices=["dam_break", "still_water", "options", "reach", "steps", "integrator",
+                             "pair_float"])
     ap.add_argument("--ranks-reach", type=int, default=2, help="ranks for the reach runs (mpiexec -n N)")
     ap.add_argument("--out", default="runs/accuracy_cost", help="prefix of OUT.csv and OUT.png")
     ap.add_argument("--quick", action="store_true", help="fewer, coarser runs (a few minutes)")

@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/bench/bench.py [--cases channel dam_break] [--sizes 10000 100000]
         [--kernels gaussian wendland_c2] [--h-over-dx 1.2 1.5] [--steps N]
-        [--baseline [REV] [--repeat K]] [--configs 1x1 1x2 2x1] [--levers]
+        [--baseline [REV] [--repeat K]] [--configs 1x1 1x2 2x1] [--levers] [--float32]
     .venv/bin/python scripts/bench/bench.py --memory 1000000
     .venv/bin/python scripts/bench/bench.py --setup 1000000 [--baseline [REV]]
 
@@ -28,6 +28,10 @@ loops, the Lennard-Jones and friction walls as two passes), on 2 ranks the
 halo waited for before the pairs instead of overlapped with them, and the
 halo and neighbour lists rebuilt before every step instead of kept while
 they hold (``MPISPH_LIST_REUSE=0``).
+
+``--float32`` also times this tree with ``particles.pair_float =
+"float32"`` (the pressure + viscosity pair loop in float32) and prints its
+speed-up over float64, configuration by configuration.
 
 ``--setup N`` times the set-up of the N-particle channel on 1, 2 and 4
 ranks (4 oversubscribe 2 cores) and each rank's peak memory after it, then
@@ -116,13 +120,15 @@ def pair_count(sim):
     return total
 
 
-def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True):
+def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True, pair_float="float64"):
     """Time ``steps`` steps after 3 of warm-up (compiled by then); on every rank."""
     import numba
     from decomposition.comm import SlabDecomposition, world
     from mpisph.simulation import Simulation
     comm = world()
     sc = CASES[case](n_target, kernel, h_over_dx)
+    if pair_float != "float64":         # trees before the key (--baseline) are only ever run at float64
+        sc.particles.pair_float = pair_float
     # SlabDecomposition.factory since 2026-12-19; the trees before it (--baseline) take the lambda
     factory = (SlabDecomposition.factory(comm) if hasattr(SlabDecomposition, "factory")
                else (lambda *a: SlabDecomposition(comm, *a)))
@@ -235,7 +241,8 @@ def worker(args):
     """One configuration in this process (and its mpiexec siblings): the JSON on rank 0."""
     from decomposition.comm import world
     r = run_case(args.cases[0], args.sizes[0], args.steps, args.kernels[0], args.h_over_dx[0],
-                 fuse=args.variant != "unfused", overlap=args.variant != "no-overlap")
+                 fuse=args.variant != "unfused", overlap=args.variant != "no-overlap",
+                 pair_float="float32" if args.variant == "float32" else "float64")
     if world().rank == 0:
         Path(args.json).write_text(json.dumps(r))
     return 0
@@ -328,7 +335,8 @@ def main():
     ap.add_argument("--mode", choices=("setup", "write", "read"), help=argparse.SUPPRESS)
     ap.add_argument("--tree", help=argparse.SUPPRESS)
     ap.add_argument("--json", help=argparse.SUPPRESS)
-    ap.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
+    ap.add_argument("--float32", action="store_true", help="also time this tree with particles.pair_float = float32")
+    ap.add_argument("--variant", choices=VARIANTS + ("float32",), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.worker:
         return worker(args)
@@ -361,17 +369,19 @@ def main():
                     for hdx in args.h_over_dx:
                         steps = args.steps or max(3, int(2e6 / n))
                         for config in configs:
-                            compare(base_tree, config, case, n, steps, kernel, hdx, args.levers, args.repeat)
+                            compare(base_tree, config, case, n, steps, kernel, hdx, args.levers, args.repeat,
+                                    args.float32)
     finally:
         if base_tree:
             shutil.rmtree(base_tree, ignore_errors=True)
     return 0
 
 
-def compare(base_tree, config, case, n, steps, kernel, hdx, levers, repeat=1):
+def compare(base_tree, config, case, n, steps, kernel, hdx, levers, repeat=1, float32=False):
     """One configuration: the baseline tree (if any), then this one, their
-    ratio (``repeat`` times, alternating, and the median ratio), and with
-    ``levers`` this tree with each lever off."""
+    ratio (``repeat`` times, alternating, and the median ratio), with
+    ``levers`` this tree with each lever off, and with ``float32`` this tree
+    with the float32 pair loop."""
     ratios = []
     for _ in range(repeat):
         old = measure(base_tree, config, case, n, steps, kernel, hdx) if base_tree else None
@@ -393,6 +403,10 @@ def compare(base_tree, config, case, n, steps, kernel, hdx, levers, repeat=1):
         off = measure(ROOT, config, case, n, steps, kernel, hdx, variant)
         show(off, variant)
         print(f"           {variant}: this tree is {off['wall'] / new['wall']:.2f}x faster with the lever on")
+    if float32:
+        f32 = measure(ROOT, config, case, n, steps, kernel, hdx, "float32")
+        show(f32, "float32")
+        print(f"           float32 pair loop: {new['wall'] / f32['wall']:.2f}x the speed of float64, {config}")
 
 
 def memory(n_target, kernel):
