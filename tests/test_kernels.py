@@ -243,12 +243,15 @@ def test_float32_pair_loop_is_the_float64_loop_in_float32(kernel):
     nbr, count, _, _ = neighbour_list(p, 1.1 * support, cs=0.55 * support)
     fields = [p[k] for k in ("x", "y", "vx", "vy", "rho", "pr", "snd", "mass")]
     k32 = pairs.float32_constants(h, kernel, support, alpha, beta)
+    packed = np.zeros((n, pairs.PACKED_COLUMNS), np.float32)
+    pairs.pack32(0, n, *fields[2:], packed)
+    assert np.array_equal(packed[:, :6], np.stack(fields[2:], axis=1).astype(np.float32))
     everyone = np.arange(n, dtype=np.uint32)
     for with_beta in (True, False):
         want = [np.zeros(n) for _ in range(4)]
         got = [np.zeros(n) for _ in range(4)]
         pairs.pressure_viscosity(everyone, n, nbr, count, *fields, h, kernel, support, alpha, beta, *want, with_beta)
-        pairs.pressure_viscosity32(everyone, n, nbr, count, *fields, k32, kernel, *got, with_beta)
+        pairs.pressure_viscosity32(everyone, n, nbr, count, p["x"], p["y"], packed, k32, kernel, *got, with_beta)
         for a, b in zip(got[:3], want[:3]):
             scale = np.abs(b).max()
             assert np.abs(a - b).max() <= 1e-6 * scale
@@ -257,7 +260,8 @@ def test_float32_pair_loop_is_the_float64_loop_in_float32(kernel):
             assert np.allclose(got[3], want[3], rtol=1e-6, atol=0) and want[3].max() > 0
         part = [np.zeros(n) for _ in range(4)]
         some = everyone[::3].copy()
-        pairs.pressure_viscosity32(some, len(some), nbr, count, *fields, k32, kernel, *part, with_beta)
+        pairs.pressure_viscosity32(some, len(some), nbr, count, p["x"], p["y"], packed, k32, kernel, *part,
+                                   with_beta)
         for a, b in zip(part, got):
             assert np.array_equal(a[some], b[some])
     if os.environ.get("MPISPH_NOJIT", "0") in ("", "0"):        # compiled: the row's types

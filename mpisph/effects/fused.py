@@ -13,6 +13,8 @@ Each part keeps its own parameters, state, tallies, counters and time-step
 limit (``parts()``: what checkpoints and counters see); a scene with only
 one of them runs that effect's own loop.
 """
+import numpy as np
+
 from ..kernels import integrate, pairs
 from ..kernels import walls as kwalls
 from .base import Effect
@@ -49,8 +51,10 @@ class PressureViscosity(Fused):
     def __init__(self, pressure, viscosity):
         super().__init__(pressure, viscosity)
         self.pressure, self.viscosity = pressure, viscosity
-        # particles.pair_float: the float32 loop's constants, rounded once (None: float64)
+        # particles.pair_float: the float32 loop's constants, rounded once (None: float64), and its
+        # packed rows (kernels.pairs.pack32), filled by particle_pass for the rows it passes over
         self.k32 = None
+        self.packed = np.zeros((0, pairs.PACKED_COLUMNS), np.float32)
         if pressure.scene.particles.pair_float == "float32":
             self.k32 = pairs.float32_constants(pressure.h, pressure.kernel, pressure.support,
                                                viscosity.alpha, viscosity.beta)
@@ -59,13 +63,18 @@ class PressureViscosity(Fused):
         f, p, v = ctx.fluid, self.pressure, self.viscosity
         integrate.tait_and_sound_speed(lo, hi, f.rho, p.rho0, p.b, p.gamma, p.gamma_int, v.c_s, v.c_exp,
                                        v.c_exp_int, f.p, f.pr, f.c)
+        if self.k32 is not None:
+            if len(self.packed) < f.capacity:          # rows already packed this stage are kept
+                grown = np.zeros((f.capacity, pairs.PACKED_COLUMNS), np.float32)
+                grown[:len(self.packed)] = self.packed
+                self.packed = grown
+            pairs.pack32(lo, hi, f.vx, f.vy, f.rho, f.pr, f.c, f.mass, self.packed)
 
     def pair_rates(self, ctx, particles):
         f, nb, p, v = ctx.fluid, ctx.lists, self.pressure, self.viscosity
         if self.k32 is not None:
-            pairs.pressure_viscosity32(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho,
-                                       f.pr, f.c, f.mass, self.k32, p.kernel, f.drho, f.ax, f.ay, f.mu_max,
-                                       v.beta != 0.0)
+            pairs.pressure_viscosity32(particles, len(particles), nb.nbr, nb.count, f.x, f.y, self.packed,
+                                       self.k32, p.kernel, f.drho, f.ax, f.ay, f.mu_max, v.beta != 0.0)
             return
         pairs.pressure_viscosity(particles, len(particles), nb.nbr, nb.count, f.x, f.y, f.vx, f.vy, f.rho, f.pr,
                                  f.c, f.mass, p.h, p.kernel, p.support, v.alpha, v.beta,

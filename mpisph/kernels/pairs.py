@@ -26,7 +26,10 @@ straight-line body.
 arrays stay float64; each pair's offset is taken in float64 and then
 rounded (so positions far from the origin lose nothing), and every other
 operation of the pair, and a row's sums, are float32.  The row's sums are
-added to the float64 rates.
+added to the float64 rates.  It reads j's other fields from one 32-byte
+float32 row per particle (:func:`pack32`) instead of six float64 arrays:
+the loop waits on its loads more than on its arithmetic
+(docs/log/performance.md, "The float32 pair loop").
 """
 import numpy as np
 
@@ -209,19 +212,35 @@ def float32_constants(h, kernel, support, alpha, beta):
             np.float32(alpha), np.float32(beta))
 
 
+PACKED_COLUMNS = 8          # vx, vy, rho, pr, c, mass and two unused: a row is 32 bytes
+
+
 @vjit(parallel=False)
-def _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, kernel, with_beta):
+def pack32(lo, hi, vx, vy, rho, pr, snd, mass, packed):
+    """Rows [lo, hi) of the float32 packed row array of pressure_viscosity32:
+    (vx, vy, rho, pr, c, mass) of each particle, rounded."""
+    for i in range(lo, hi):
+        packed[i, 0] = vx[i]
+        packed[i, 1] = vy[i]
+        packed[i, 2] = rho[i]
+        packed[i, 3] = pr[i]
+        packed[i, 4] = snd[i]
+        packed[i, 5] = mass[i]
+
+
+@vjit(parallel=False)
+def _pv_row32(i, nbr, count, x, y, packed, k32, kernel, with_beta):
     """:func:`_pv_row` in float32 (see pressure_viscosity32); ``k32`` from :func:`float32_constants`."""
     h, eta2, support2, coef, inv_h2, inv_h, alpha, beta = k32
     zero = np.float32(0.0)
     half = np.float32(0.5)
     xi = x[i]
     yi = y[i]
-    vxi = np.float32(vx[i])
-    vyi = np.float32(vy[i])
-    pr_i = np.float32(pr[i])
-    c_i = np.float32(snd[i])
-    rho_i = np.float32(rho[i])
+    vxi = packed[i, 0]
+    vyi = packed[i, 1]
+    rho_i = packed[i, 2]
+    pr_i = packed[i, 3]
+    c_i = packed[i, 4]
     s_rho = zero
     s_ax = zero
     s_ay = zero
@@ -232,15 +251,15 @@ def _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, kernel, with
         y_ij = np.float32(yi - y[j])
         r2 = x_ij * x_ij + y_ij * y_ij
         f_ij = f_r2_32(r2, coef, inv_h2, inv_h, kernel) if r2 < support2 else zero
-        m_j = np.float32(mass[j])
-        vr = (vxi - np.float32(vx[j])) * x_ij + (vyi - np.float32(vy[j])) * y_ij
+        m_j = packed[j, 5]
+        vr = (vxi - packed[j, 0]) * x_ij + (vyi - packed[j, 1]) * y_ij
         s_rho += m_j * vr * f_ij                                      # E1
         if with_beta:
             mu = h * vr / (r2 + eta2)                                 # E5
-            pi_ij = (-alpha * half * (c_i + np.float32(snd[j])) * mu + beta * mu * mu) / (half * (rho_i + np.float32(rho[j])))
+            pi_ij = (-alpha * half * (c_i + packed[j, 4]) * mu + beta * mu * mu) / (half * (rho_i + packed[j, 2]))
         else:
-            pi_ij = -alpha * h * vr * (c_i + np.float32(snd[j])) / ((r2 + eta2) * (rho_i + np.float32(rho[j])))
-        c_ij = m_j * (pr_i + np.float32(pr[j]) + (pi_ij if vr < zero else zero)) * f_ij   # E2
+            pi_ij = -alpha * h * vr * (c_i + packed[j, 4]) / ((r2 + eta2) * (rho_i + packed[j, 2]))
+        c_ij = m_j * (pr_i + packed[j, 3] + (pi_ij if vr < zero else zero)) * f_ij   # E2
         s_ax -= c_ij * x_ij
         s_ay -= c_ij * y_ij
         if with_beta:
@@ -249,21 +268,23 @@ def _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, kernel, with
 
 
 @vjit
-def pressure_viscosity32(particles, n, nbr, count, x, y, vx, vy, rho, pr, snd, mass,
-                         k32, kernel, drho, ax, ay, mu_max, with_beta=True):
+def pressure_viscosity32(particles, n, nbr, count, x, y, packed, k32, kernel, drho, ax, ay, mu_max,
+                         with_beta=True):
     """:func:`pressure_viscosity` with each pair in float32 arithmetic (the
-    module docstring); the constants ``k32`` from :func:`float32_constants`."""
+    module docstring): the fields of j from one 32-byte row of ``packed``
+    (:func:`pack32`, current on every row a pair reads), the constants
+    ``k32`` from :func:`float32_constants`."""
     for s in prange(n):
         i = particles[s]
         if kernel == GAUSSIAN:
             if with_beta:
-                r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, GAUSSIAN, True)
+                r = _pv_row32(i, nbr, count, x, y, packed, k32, GAUSSIAN, True)
             else:
-                r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, GAUSSIAN, False)
+                r = _pv_row32(i, nbr, count, x, y, packed, k32, GAUSSIAN, False)
         elif with_beta:
-            r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, WENDLAND_C2, True)
+            r = _pv_row32(i, nbr, count, x, y, packed, k32, WENDLAND_C2, True)
         else:
-            r = _pv_row32(i, nbr, count, x, y, vx, vy, rho, pr, snd, mass, k32, WENDLAND_C2, False)
+            r = _pv_row32(i, nbr, count, x, y, packed, k32, WENDLAND_C2, False)
         drho[i] += r[0]
         ax[i] += r[1]
         ay[i] += r[2]
