@@ -3,6 +3,7 @@ import math
 import time
 
 import numpy as np
+import pytest
 
 from mpisph.scene import load
 from conftest import CASES
@@ -26,7 +27,8 @@ def periodic_reach(length, depth, dx, speed, c_rough, max_speed):
     return sc
 
 
-def test_supercritical_froude_5():
+@pytest.mark.parametrize("pair_float", ["float64", "float32"])
+def test_supercritical_froude_5(pair_float):
     """A 0.3 m layer (6 particles deep) at V = 5 sqrt(g H) = 8.6 m/s over a
     friction bed, 2 m periodic reach, 0.6 s (~5000 steps).
 
@@ -41,11 +43,13 @@ def test_supercritical_froude_5():
     The friction must show: the mean speed ends between 1 % and 15 % of V
     below u0 + g_x t, the speed gravity alone gives (the Lennard-Jones walls
     push along their normal only).  With friction off the loss is nil, so
-    the check fails (docs/log/testing.md, negative controls)."""
+    the check fails (docs/log/testing.md, negative controls).  Also with the
+    float32 pair loop (particles.pair_float), to the same bounds."""
     t0 = time.perf_counter()
     H, dx = 0.3, 0.05
     V = 5 * math.sqrt(G * H)
     sc = periodic_reach(2.0, H, dx, V, 0.004, 1.2 * V)
+    sc.particles.pair_float = pair_float
     mon = Monitor(new_sim(sc))
     mon.run(0.6, 0.02)
     print(summary(mon, t0))

@@ -97,7 +97,8 @@ def test_particles_started_at_r0_from_a_wall_control():
     mon.assert_stable(0.3, rho_bound=0.05)
 
 
-def test_dam_break_impact_and_overturning():
+@pytest.mark.parametrize("pair_float", ["float64", "float32"])
+def test_dam_break_impact_and_overturning(pair_float):
     """cases/dam_break.toml at dx = a/12.5 = 0.02 m (312 particles), run to
     t = 1.0 s (T = t sqrt(2g/a) = 8.9): the surge hits the end wall at
     T ~ 3.4, runs up it, overturns and falls back as a plunging jet onto
@@ -112,9 +113,11 @@ def test_dam_break_impact_and_overturning():
     max_speed (2 sqrt(2 g a) = 4.4 m/s, c_s = 44 m/s) gives 10 %; the
     corner where the surge meets bed and end wall together is allowed
     half as much again (measured: 10.7 % there, at t = 0.45 s); KE below 1.1 x the potential
-    energy released (plus the elastic energy); finite; nothing beyond a wall."""
+    energy released (plus the elastic energy); finite; nothing beyond a wall.
+    Also with the float32 pair loop (particles.pair_float), to the same bounds."""
     t0 = time.perf_counter()
     sc = load(CASES / "dam_break.toml")
+    sc.particles.pair_float = pair_float
     sc.particles.dx_m = 0.02
     sc.walls.dxc_m = 0.008
     b = sc.fluid[0]
