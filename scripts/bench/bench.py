@@ -165,7 +165,9 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True, 
                 bytes_per_step=comm.allreduce(sim.decomp.bytes_sent) / steps,
                 per_rank=comm.gather(dict(owned=sim.fluid.n_owned, halo=halo_local / steps,
                                           messages=getattr(sim.decomp, "messages_sent", 0) / steps,
-                                          kB=sim.decomp.bytes_sent / steps / 1e3), root=0))
+                                          kB=sim.decomp.bytes_sent / steps / 1e3,
+                                          timers_ms={k: 1e3 * v / steps for k, v in sim.timers.items()}),
+                                     root=0))
 
 
 def setup_worker(n_target, folder, mode):
@@ -288,10 +290,20 @@ def show(r, tag=""):
           f"{r['bytes_per_step'] / 1e3:.1f} kB sent/step"
           + (f", halo and lists built {r['builds']} times in {r['steps']} steps" if r.get("builds") is not None else ""))
     print(f"           ms per step: {parts}")
-    if r["ranks"] > 2 and r.get("per_rank"):
+    if r["ranks"] > 1 and r.get("per_rank"):
         print("           per rank (owned, halo particles, messages and kB sent per step): "
               + "; ".join(f"{p['owned']}, {p['halo']:.0f}, {p['messages']:.0f}, {p['kB']:.1f}" for p in r["per_rank"]))
+        print("           per rank, ms per step (work: every phase but the halo and dt, which wait for the "
+              "other ranks; other: outside every phase, the step's end collectives included): "
+              + "; ".join(_rank_split(p.get("timers_ms", {}), step_ms) for p in r["per_rank"]))
     sys.stdout.flush()
+
+
+def _rank_split(t, step_ms):
+    """'work W, halo H, dt D, other O' of one rank's timers (ms per step)."""
+    halo, dt = t.get("halo", 0.0), t.get("dt", 0.0)
+    work = sum(t.values()) - halo - dt
+    return f"work {work:.1f}, halo {halo:.1f}, dt {dt:.1f}, other {step_ms - work - halo - dt:.1f}"
 
 
 def export(rev):
