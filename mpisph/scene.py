@@ -124,6 +124,7 @@ class Time:
     viscous_coef: float = bounded(0.4, 0, 1, open_lo=True)  # viscous condition: dt <= viscous_coef h / (c_s + 0.6 (alpha c_s + beta mu_max))
     dt_max_s: float = bounded(1.0e-2, 0, open_lo=True)  # upper bound on dt
     dt_min_s: float = 1.0e-7        # floor: a scene whose dt would be smaller is refused, a run whose dt falls below it stops
+    defer_edits: bool = False       # inflow and outflow add and remove particles only at steps whose lists the skin rebuilds anyway (beyond the paper: fewer builds; docs/log/performance.md)
     integrator: str = "rk3"         # "rk3": the paper's third-order Runge-Kutta (3 force evaluations a step); "symplectic": predictor-corrector, 2 a step (not the paper's; docs/log/accuracy_cost.md)
 
 

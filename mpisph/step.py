@@ -36,6 +36,12 @@ runs only before a build (``before_build``).
 Between builds nothing migrates and the local order stays fixed.  Every
 condition is global and the same whatever the rank count, so the lists are
 built at the same steps on 1 and N ranks and the sums keep their order.
+With ``time.defer_edits`` (beyond the paper, off by default) the
+begin-step hooks add and remove particles only at a step that builds for
+one of the other reasons: the inflow's particles wait for it, those past
+the outlet stay until it, so their edits force no build (what they cost:
+docs/log/performance.md).  The decision is taken before the hooks run, and
+is as global as the others.
 ``MPISPH_LIST_REUSE=0`` rebuilds before every step (for measuring it); the
 results then differ in the last bits, as the rows' order follows the cells
 of the build.
@@ -127,6 +133,10 @@ class Stepper:
         self.before_build = []        # callables run before a build's migration (the rebalancer)
         self.dt_hooks = hooks["dt_limit"]
         self.begin_hooks = hooks["begin_step"]
+        # time.defer_edits: the hooks add and remove particles only at the steps whose lists the
+        # skin rebuilds anyway (prepare); ``editing`` tells them whether this step is one
+        self.defer_edits = scene.time.defer_edits
+        self.editing = True
         self.constrain_hooks = hooks["constrain"]
         self.owned_hooks = hooks["owned_pass"]
         self.end_hooks = hooks["end_step"]
@@ -185,11 +195,16 @@ class Stepper:
         lists of the last build hold, nothing more (the first stage resends
         the halo's values)."""
         t0 = time.perf_counter()
+        if self.defer_edits:
+            rebuild = self._rebuild_due()
+            t0 = self._tick("list_check", t0)
+        self.editing = not self.defer_edits or rebuild
         for hook in self.begin_hooks:
             hook(self)
             t0 = self._tick(hook.__self__.name, t0)
-        rebuild = self._rebuild_due()
-        t0 = self._tick("list_check", t0)
+        if not self.defer_edits:
+            rebuild = self._rebuild_due()
+            t0 = self._tick("list_check", t0)
         if not rebuild:
             self._halo_due = True        # the first stage resends the halo, overlapped (evaluate)
             return

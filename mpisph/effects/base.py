@@ -62,7 +62,9 @@ class Effect:
         """Called once the simulation has its initial particles."""
 
     def begin_step(self, stepper):
-        """Add or remove particles (owned only), before migration and halo."""
+        """Add or remove particles (owned only), before migration and halo;
+        only where ``stepper.editing`` (with ``time.defer_edits``, only at the
+        steps whose lists are rebuilt anyway: mpisph.step)."""
 
     def owned_pass(self, stepper):
         """Change owned particles' values after migration and reordering by

@@ -9,7 +9,9 @@ U = q / (n_layer dx) in every row (the paper's), or, with
 the same channel, so that the water enters with the shear it will have and
 the channel need not develop it from a plug).  Row r's k-th particle is due
 at t_k = k dx / u_r and placed at x_in + u_r (t - t_k), so a row's particles
-are exactly dx apart and the injected discharge is q.  Every rank follows
+are exactly dx apart and the injected discharge is q (with
+``time.defer_edits`` a particle is added at the first step that rebuilds
+its lists after it is due, where it would have been by then).  Every rank follows
 the same schedule; the rank owning x_in adds the particles.  Ids continue
 after the initial particles: id = n_initial + k n_layer + r, whatever the
 rank count.
@@ -166,6 +168,8 @@ class Inflow(Effect):
         return self.k_base_rows[r] + int(math.floor((t - self.t_base_rows[r]) / period * (1 + 1e-12))) + 1
 
     def begin_step(self, stepper):
+        if not stepper.editing:        # time.defer_edits: the particles due wait for the next build
+            return
         f, d = stepper.fluid, stepper.decomp
         t = stepper.t
         due = [self._due(r, t) for r in range(self.n_layer)]

@@ -1,7 +1,8 @@
 """Outflow (METHOD.md section 5): particles past the downstream end are dropped.
 
 A particle with x >= ``outflow.x_m`` is removed at the next reordering (the
-start of the next step, before migration).  The effect counts what left, so
+start of the next step, before migration; with ``time.defer_edits``, of the
+next step that rebuilds its lists).  The effect counts what left, so
 that injected = inside + left holds exactly.
 
 The outflow buffer (``outflow.buffer_m`` > 0, beyond the paper): the
@@ -97,7 +98,7 @@ class Outflow(Effect):
         self.decomp = stepper.decomp
         n = f.n_owned
         gone = f.x[:n] >= self.x_out
-        k = int(gone.sum())
+        k = int(gone.sum()) if stepper.editing else 0      # time.defer_edits: they leave at the next build
         if k:
             self.left_local += k
             self.left_mass_local += float(f.mass[:n][gone].sum())
