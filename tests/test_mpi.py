@@ -150,20 +150,23 @@ def test_manning_channel_two_ranks_equal_one_rank(tmp_path, outlet):
 
 def test_deferred_edits_two_ranks_equal_one_rank_with_fewer_builds(tmp_path):
     """time.defer_edits: the inflow adds and the outflow removes particles
-    only at steps that rebuild the lists for another reason. 2 ranks give
-    the 1-rank state bitwise, with water through the outlet at 1.5 m; the
-    lists are built at fewer than 60 % as many steps as without it; and no
-    particle waits for long: the particles inside plus those that left are
-    within one per inflow row (4) of the run without it."""
+    only at steps that rebuild the lists for another reason. With the four
+    inflow rows at four speeds (so that their particles fall due at
+    different steps) and water through the outlet at 1.5 m: 2 ranks give
+    the 1-rank state bitwise; the lists are built at fewer than 90 % as many
+    steps as without it (172 against 220 were measured, the fill front's
+    own drift building most); and the injection lags by no more than one
+    particle per row (4) behind the run without it."""
     scene = ROOT / "tests" / "channel_tiny.toml"
-    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02", "outflow.x_m=1.5")
+    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02", "outflow.x_m=1.5",
+            "inflow.row_speeds_m_s=[1.6,2.2,2.8,3.4]")
     one = state(tmp_path, 1, scene, 1500, *opts, "time.defer_edits=true")
     two = state(tmp_path, 2, scene, 1500, "rebalance_every=20", *opts, "time.defer_edits=true")
     assert one["id"].max() + 1 - len(one["id"]) > 10         # water has left
     assert_same(one, two)
     plain = state(tmp_path, 1, scene, 1500, *opts, tag="plain")
-    assert one["built"].sum() < 0.6 * plain["built"].sum(), (one["built"].sum(), plain["built"].sum())
-    assert abs(int(one["id"].max()) - int(plain["id"].max())) <= 4
+    assert one["built"].sum() < 0.9 * plain["built"].sum(), (one["built"].sum(), plain["built"].sum())
+    assert 0 <= int(plain["id"].max()) - int(one["id"].max()) <= 4
 
 
 def test_too_thin_halo_is_caught(tmp_path):

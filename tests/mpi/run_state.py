@@ -2,10 +2,11 @@
 
 Usage: mpiexec -n N python -m mpi4py tests/mpi/run_state.py SCENE STEPS OUT.npz [key=value ...]
 
-key=value overrides scene parameters (section.key=value; "periodic" sets
+key=value overrides scene parameters (section.key=value, a list as JSON; "periodic" sets
 domain.periodic_x; add_effect=NAME appends an effect, remove_effect=NAME drops one).  Rank 0 writes the particles sorted by global id, the
 time, dt history and the slab edges seen, for comparison between rank counts.
 """
+import json
 import sys
 
 import numpy as np
@@ -35,7 +36,8 @@ def main():
         targets = scene.fluid if sec == "fluid" else [getattr(scene, sec)]
         for obj in targets:
             cur = getattr(obj, key)
-            setattr(obj, key, (v.lower() == "true") if isinstance(cur, bool) else type(cur)(v))
+            setattr(obj, key, (v.lower() == "true") if isinstance(cur, bool)
+                    else json.loads(v) if isinstance(cur, list) else type(cur)(v))
     comm = world()
     if "halo_scale" in opts:          # a deliberately wrong halo width, to show the tests catch it
         import mpisph.simulation as ms
