@@ -8,6 +8,7 @@ that ranks that outnumber the cores do not spin on the core another needs.
 """
 import math
 import os
+import time
 
 import numpy as np
 from mpi4py import MPI
@@ -71,6 +72,7 @@ class Collectives:
         self.comm = comm
         self.rank, self.size = comm.rank, comm.size
         self.yielding = comm.size > 1 and wait_mode(comm) == "yield"
+        self.reduce_s = 0.0         # seconds this rank spent in loads() and the reductions (its wait for the others)
 
     def _wait(self, requests):
         """Complete ``requests``; in yield mode give up the core between tests."""
@@ -90,20 +92,24 @@ class Collectives:
         """Every rank's value of a number (a load: particle count, step time), on every rank."""
         a = np.array([float(value)])
         out = np.empty(self.size)
+        t0 = time.perf_counter()
         if self.yielding:
             self._wait([self.comm.Iallgather(a, out)])
         else:
             self.comm.Allgather(a, out)
+        self.reduce_s += time.perf_counter() - t0
         return out
 
     def _reduce(self, values, op):
         """Allreduce of float64 values, elementwise (yielding in yield mode)."""
         a = np.ascontiguousarray(values, np.float64)
         out = np.empty_like(a)
+        t0 = time.perf_counter()
         if self.yielding:
             self._wait([self.comm.Iallreduce(a, out, op=op)])
         else:
             self.comm.Allreduce(a, out, op=op)
+        self.reduce_s += time.perf_counter() - t0
         return out
 
     def min(self, value):

@@ -141,6 +141,7 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True, 
     sim.timers.clear()
     sim.decomp.bytes_sent = 0
     sim.decomp.messages_sent = 0
+    sim.decomp.reduce_s = 0.0
     halo_local = 0
     pairs_local = pair_count(sim)
     builds0 = getattr(sim.stepper, "rebuilds", 0)
@@ -166,7 +167,8 @@ def run_case(case, n_target, steps, kernel, h_over_dx, fuse=True, overlap=True, 
                 per_rank=comm.gather(dict(owned=sim.fluid.n_owned, halo=halo_local / steps,
                                           messages=getattr(sim.decomp, "messages_sent", 0) / steps,
                                           kB=sim.decomp.bytes_sent / steps / 1e3,
-                                          timers_ms={k: 1e3 * v / steps for k, v in sim.timers.items()}),
+                                          timers_ms={k: 1e3 * v / steps for k, v in sim.timers.items()},
+                                          reduce_ms=1e3 * getattr(sim.decomp, "reduce_s", 0.0) / steps),
                                      root=0))
 
 
@@ -293,17 +295,17 @@ def show(r, tag=""):
     if r["ranks"] > 1 and r.get("per_rank"):
         print("           per rank (owned, halo particles, messages and kB sent per step): "
               + "; ".join(f"{p['owned']}, {p['halo']:.0f}, {p['messages']:.0f}, {p['kB']:.1f}" for p in r["per_rank"]))
-        print("           per rank, ms per step (work: every phase but the halo and dt, which wait for the "
-              "other ranks; other: outside every phase, the step's end collectives included): "
-              + "; ".join(_rank_split(p.get("timers_ms", {}), step_ms) for p in r["per_rank"]))
+        print("           per rank, ms per step (reductions: inside the allreduces, the wait for the other ranks; "
+              "halo: the halo's messages, overlapped; work: the rest): "
+              + "; ".join(_rank_split(p, step_ms) for p in r["per_rank"]))
     sys.stdout.flush()
 
 
-def _rank_split(t, step_ms):
-    """'work W, halo H, dt D, other O' of one rank's timers (ms per step)."""
-    halo, dt = t.get("halo", 0.0), t.get("dt", 0.0)
-    work = sum(t.values()) - halo - dt
-    return f"work {work:.1f}, halo {halo:.1f}, dt {dt:.1f}, other {step_ms - work - halo - dt:.1f}"
+def _rank_split(p, step_ms):
+    """'work W, halo H, reductions R' of one rank (ms per step): the step's
+    time less the halo's phase and the time inside the reductions."""
+    halo, wait = p.get("timers_ms", {}).get("halo", 0.0), p.get("reduce_ms", 0.0)
+    return f"work {step_ms - halo - wait:.1f}, halo {halo:.1f}, reductions {wait:.1f}"
 
 
 def export(rev):
