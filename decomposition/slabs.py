@@ -13,8 +13,11 @@ class DecompositionError(ValueError):
     """The domain cannot be split as asked (too short for the halo on that many ranks)."""
 
 
-def balanced_edges(weights, nranks, min_cols=1):
-    """Column edges that split the load ``weights`` (one per column) evenly.
+def balanced_edges(weights, nranks, min_cols=1, costs=None):
+    """Column edges that split the load ``weights`` (one per column) evenly,
+    or, given each rank's relative ``costs`` per unit of load, so that each
+    slab's load times its rank's cost is the same (a slab's share of the
+    load is proportional to 1 / cost).
 
     Parameters
     ----------
@@ -40,11 +43,13 @@ def balanced_edges(weights, nranks, min_cols=1):
         total = float(ncol)
     else:
         cum = np.cumsum(weights)
+    share = np.full(nranks, 1.0 / nranks) if costs is None else 1.0 / np.asarray(costs, float)
+    reach = np.cumsum(share / share.sum())
     edges = np.zeros(nranks + 1, np.int64)
     edges[-1] = ncol
     for r in range(1, nranks):
-        # first column whose cumulative load reaches r/nranks of the total
-        e = int(np.searchsorted(cum, total * r / nranks, side="left")) + 1
+        # first column whose cumulative load reaches the first r slabs' share of the total
+        e = int(np.searchsorted(cum, total * reach[r - 1], side="left")) + 1
         lo = edges[r - 1] + min_cols
         hi = ncol - (nranks - r) * min_cols
         edges[r] = min(max(e, lo), hi)
@@ -64,16 +69,28 @@ def slab_loads(weights, edges):
     return cum[np.asarray(edges)[1:]] - cum[np.asarray(edges)[:-1]]
 
 
-def should_rebalance(weights, edges, new_edges, threshold, gain=1.05):
-    """Move the bounds to ``new_edges``?
+def relative_costs(costs):
+    """Each rank's measured cost per particle-step over their mean; a rank
+    without a measure (0: no particles) counts at the mean of the others."""
+    costs = np.asarray(costs, float)
+    known = costs > 0
+    fill = costs[known].mean() if known.any() else 1.0
+    costs = np.where(known, costs, fill)
+    return costs / costs.mean()
+
+
+def should_rebalance(weights, edges, new_edges, threshold, gain=1.05, costs=None):
+    """Move the bounds to ``new_edges``?  (With ``costs``, the slabs' loads
+    are weighed by their ranks' relative costs: see balanced_edges.)
 
     Only when the current imbalance passes ``threshold`` *and* the new bounds
     would improve it by the factor ``gain``: this hysteresis keeps bounds that
     cannot do better (all the load in one column, say) from being moved back
     and forth at every check.
     """
-    now = imbalance(slab_loads(weights, edges))
-    new = imbalance(slab_loads(weights, new_edges))
+    c = 1.0 if costs is None else np.asarray(costs, float)
+    now = imbalance(slab_loads(weights, edges) * c)
+    new = imbalance(slab_loads(weights, new_edges) * c)
     return now > threshold and new * gain < now
 
 

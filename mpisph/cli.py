@@ -268,9 +268,11 @@ def _run_options_error(args):
     """The first bad setting of `mpisph run`'s own options, or None."""
     from decomposition.comm import wait_setting
     from decomposition.slabs import DecompositionError
+    from .simulation import rebalance_setting
     try:
         wait_setting()                 # the same environment on every rank, so the same verdict
-    except DecompositionError as exc:
+        rebalance_setting()
+    except (DecompositionError, ValueError) as exc:
         return str(exc)
     for name in ("checkpoint_every", "checkpoint_wall", "checkpoint_steps", "stop_after_steps"):
         v = getattr(args, name)

@@ -16,6 +16,23 @@ from .step import Stepper
 HALO_SKIN = 0.1   # halo width = (1 + HALO_SKIN) * largest interaction radius
 
 
+REBALANCE_BY = ("count", "time")
+
+
+def rebalance_setting():
+    """``MPISPH_REBALANCE_BY``: what the slab bounds balance, ``count`` (the
+    owned particles, the default: the bounds are the same in every run) or
+    ``time`` (each rank's particles weighed by its measured cost per
+    particle-step: a slower core gets fewer; for shared machines whose cores
+    run at unequal speeds, docs/log/performance.md).  The sums do not depend
+    on the bounds, so neither do the results."""
+    by = os.environ.get("MPISPH_REBALANCE_BY", "count").strip().lower() or "count"
+    if by not in REBALANCE_BY:
+        raise ValueError(f"environment variable MPISPH_REBALANCE_BY={by!r}: allowed values are "
+                         f"{', '.join(REBALANCE_BY)}")
+    return by
+
+
 class Simulation:
     """One run of a scene on the ranks of ``decomp``'s communicator."""
 
@@ -52,6 +69,8 @@ class Simulation:
         self.rebalance_every = 50
         # MPISPH_REBALANCE_THRESHOLD: for measuring what the threshold costs (the sums do not depend on it)
         self.rebalance_threshold = float(os.environ.get("MPISPH_REBALANCE_THRESHOLD", "1.2"))
+        self.rebalance_by = rebalance_setting()
+        self._work_mark = (time.perf_counter(), d.reduce_s if hasattr(d, "reduce_s") else 0.0, 0)
         self.rebalances = 0
         self._balanced_at = 0        # step of the last check
         self.stepper.before_build.append(self.maybe_rebalance)
@@ -150,14 +169,26 @@ class Simulation:
             return False
         self._balanced_at = st.step_count
         weights = d.column_counts(self.fluid.x[:self.fluid.n_owned])
-        new_edges = slabs.balanced_edges(weights, d.size, d.min_cols)
-        if not slabs.should_rebalance(weights, d.edges, new_edges, self.rebalance_threshold):
+        costs = (slabs.relative_costs(d.loads(self._cost_per_particle_step()))
+                 if self.rebalance_by == "time" else None)
+        new_edges = slabs.balanced_edges(weights, d.size, d.min_cols, costs)
+        if not slabs.should_rebalance(weights, d.edges, new_edges, self.rebalance_threshold, costs=costs):
             return False
         d.set_edges(new_edges)
         d.redistribute(self.fluid, STATE_FIELDS)
         st.set_bounds()
         self.rebalances += 1
         return True
+
+    def _cost_per_particle_step(self):
+        """This rank's wall seconds per owned particle-step since the last
+        check, less the time it spent inside the reductions waiting for the
+        others (MPISPH_REBALANCE_BY=time); 0 without particles."""
+        now, waited, step = time.perf_counter(), self.decomp.reduce_s, self.stepper.step_count
+        t0, w0, k0 = self._work_mark
+        self._work_mark = (now, waited, step)
+        n = self.fluid.n_owned * max(1, step - k0)
+        return max(0.0, (now - t0) - (waited - w0)) / n if n else 0.0
 
     # ------------------------------------------------------------ diagnostics
     def diagnostics(self):

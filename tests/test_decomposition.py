@@ -130,3 +130,19 @@ def test_wait_setting_names_a_bad_value(monkeypatch):
     monkeypatch.setenv(WAIT_ENV, "sleep")
     with pytest.raises(slabs.DecompositionError, match="MPISPH_MPI_WAIT='sleep'.*auto, spin, yield"):
         wait_setting()
+
+
+def test_balance_by_cost_gives_the_slower_rank_fewer_particles():
+    """balanced_edges with relative costs: a rank measured twice as costly
+    per particle-step gets a third of uniform columns, equal costs the even
+    split; a rank with no measure (cost 0) counts at the others' mean; and
+    should_rebalance weighs the slabs' loads by the costs."""
+    counts = np.full(90, 10.0)
+    costs = slabs.relative_costs([2.0, 1.0])
+    assert np.allclose(costs, [4 / 3, 2 / 3])
+    assert list(slabs.balanced_edges(counts, 2, 1, costs)) == [0, 30, 90]
+    assert list(slabs.balanced_edges(counts, 2, 1, slabs.relative_costs([3.0, 3.0]))) == [0, 45, 90]
+    assert np.allclose(slabs.relative_costs([0.0, 5.0, 1.0]), [1.0, 5 / 3, 1 / 3])
+    even = np.array([0, 45, 90])
+    assert slabs.should_rebalance(counts, even, np.array([0, 30, 90]), 1.2, costs=costs)
+    assert not slabs.should_rebalance(counts, even, np.array([0, 30, 90]), 1.2)

@@ -169,6 +169,18 @@ def test_deferred_edits_two_ranks_equal_one_rank_with_fewer_builds(tmp_path):
     assert 0 <= int(plain["id"].max()) - int(one["id"].max()) <= 4
 
 
+def test_balance_by_time_two_ranks_equal_one_rank(tmp_path):
+    """MPISPH_REBALANCE_BY=time (the bounds weighed by each rank's measured
+    cost): from skewed bounds, rebalancing every 20 steps at a threshold of
+    1.02, the dam break on 2 ranks gives the 1-rank state bitwise, and the
+    bounds did move."""
+    one = state(tmp_path, 1, CASES / "dam_break.toml", 300, *DAM)
+    two = state(tmp_path, 2, CASES / "dam_break.toml", 300, *DAM, "rebalance_every=20", "skew=1",
+                "rebalance_threshold=1.02", "rebalance_by=time")
+    assert_same(one, two)
+    assert int(two["rebalances"]) > 0
+
+
 def test_too_thin_halo_is_caught(tmp_path):
     one = state(tmp_path, 1, CASES / "dam_break.toml", 150, *DAM)
     thin = state(tmp_path, 2, CASES / "dam_break.toml", 150, *DAM, "halo_scale=0.5", tag="thin")

@@ -26,6 +26,9 @@ def main():
         if k in ("rebalance_every", "rebalance_threshold", "halo_scale", "fail_at_step", "skew"):
             opts[k] = float(v)
             continue
+        if k == "rebalance_by":
+            opts[k] = v
+            continue
         if k == "add_effect":
             scene.effects.append(v)
             continue
@@ -54,6 +57,7 @@ def main():
         sim.stepper.set_bounds()
     sim.rebalance_every = int(opts.get("rebalance_every", 0))
     sim.rebalance_threshold = opts.get("rebalance_threshold", 1.2)
+    sim.rebalance_by = opts.get("rebalance_by", sim.rebalance_by)
     fail_at = int(opts.get("fail_at_step", -1))
     dts, edges, n_owned, built = [], [], [], []
     x_init = np.zeros(sim.n_global)
