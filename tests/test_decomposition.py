@@ -132,6 +132,26 @@ def test_wait_setting_names_a_bad_value(monkeypatch):
         wait_setting()
 
 
+def test_rebalance_setting_names_a_bad_value(monkeypatch, tmp_path):
+    """MPISPH_REBALANCE_BY: count (default) or time; another value is refused
+    by name and with the allowed values, and `mpisph run` exits 2 on it."""
+    import subprocess
+    import sys
+    from conftest import CASES, ROOT
+    from mpisph.simulation import rebalance_setting
+    monkeypatch.delenv("MPISPH_REBALANCE_BY", raising=False)
+    assert rebalance_setting() == "count"
+    monkeypatch.setenv("MPISPH_REBALANCE_BY", "Time")
+    assert rebalance_setting() == "time"
+    monkeypatch.setenv("MPISPH_REBALANCE_BY", "speed")
+    with pytest.raises(ValueError, match="MPISPH_REBALANCE_BY='speed'.*count, time"):
+        rebalance_setting()
+    r = subprocess.run([sys.executable, "-m", "mpisph", "run", str(CASES / "still_water.toml"), "--out",
+                        str(tmp_path / "run")], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 2 and "MPISPH_REBALANCE_BY='speed'" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "run").exists()
+
+
 def test_balance_by_cost_gives_the_slower_rank_fewer_particles():
     """balanced_edges with relative costs: a rank measured twice as costly
     per particle-step gets a third of uniform columns, equal costs the even
