@@ -37,7 +37,8 @@ CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 
                     "within 0.8 % from about 110 m at D_a 0.2, and at D_a 0.1 within 0.5 % over 100-270 m as "
                     "a 40 s mean, with long waves of 8-12 % in depth passing; at D_a 0.07 a 400 m channel was still "
                     "filling at 130 s (-2 % over 100-370 m and rising)")
-CHANNEL_COST_RATIO = "fed channels on 2 ranks alone took 1.2 (D_a 0.2) to 1.9 (D_a 0.1, full) times this"
+CHANNEL_COST_RATIO = ("fed channels on 2 ranks alone took 1.2 (D_a 0.2) to 1.9-2.6 (D_a 0.07-0.1, full of water) "
+                      "times this")
 
 
 def cost(d, length_m):
