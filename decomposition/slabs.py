@@ -69,11 +69,16 @@ def slab_loads(weights, edges):
     return cum[np.asarray(edges)[1:]] - cum[np.asarray(edges)[:-1]]
 
 
-def relative_costs(costs):
-    """Each rank's measured cost per particle-step over their mean; a rank
-    without a measure (0: no particles) counts at the mean of the others."""
+def relative_costs(costs, counts=None):
+    """Each rank's measured cost per particle-step over their mean.  A rank
+    without a measure (0: no particles), or with under half the mean
+    ``counts`` (its per-step overhead would pass for a slow core: a channel
+    filling into an almost empty slab), counts at the mean of the others."""
     costs = np.asarray(costs, float)
     known = costs > 0
+    if counts is not None:
+        counts = np.asarray(counts, float)
+        known &= counts >= 0.5 * counts.mean()
     fill = costs[known].mean() if known.any() else 1.0
     costs = np.where(known, costs, fill)
     return costs / costs.mean()

@@ -169,7 +169,7 @@ class Simulation:
             return False
         self._balanced_at = st.step_count
         weights = d.column_counts(self.fluid.x[:self.fluid.n_owned])
-        costs = (slabs.relative_costs(d.loads(self._cost_per_particle_step()))
+        costs = (slabs.relative_costs(d.loads(self._cost_per_particle_step()), slabs.slab_loads(weights, d.edges))
                  if self.rebalance_by == "time" else None)
         new_edges = slabs.balanced_edges(weights, d.size, d.min_cols, costs)
         if not slabs.should_rebalance(weights, d.edges, new_edges, self.rebalance_threshold, costs=costs):

@@ -163,6 +163,8 @@ def test_balance_by_cost_gives_the_slower_rank_fewer_particles():
     assert list(slabs.balanced_edges(counts, 2, 1, costs)) == [0, 30, 90]
     assert list(slabs.balanced_edges(counts, 2, 1, slabs.relative_costs([3.0, 3.0]))) == [0, 45, 90]
     assert np.allclose(slabs.relative_costs([0.0, 5.0, 1.0]), [1.0, 5 / 3, 1 / 3])
+    # a nearly empty slab's cost (its overhead over a few particles) is not taken for a slow core
+    assert np.allclose(slabs.relative_costs([50.0, 1.0, 1.0], counts=[10, 1000, 1000]), [1.0, 1.0, 1.0])
     even = np.array([0, 45, 90])
     assert slabs.should_rebalance(counts, even, np.array([0, 30, 90]), 1.2, costs=costs)
     assert not slabs.should_rebalance(counts, even, np.array([0, 30, 90]), 1.2)
