@@ -43,8 +43,11 @@ def balanced_edges(weights, nranks, min_cols=1, costs=None):
         total = float(ncol)
     else:
         cum = np.cumsum(weights)
-    share = np.full(nranks, 1.0 / nranks) if costs is None else 1.0 / np.asarray(costs, float)
-    reach = np.cumsum(share / share.sum())
+    if costs is None:
+        reach = np.arange(1, nranks) / nranks           # r / nranks of the total
+    else:
+        share = 1.0 / np.asarray(costs, float)
+        reach = np.cumsum(share / share.sum())
     edges = np.zeros(nranks + 1, np.int64)
     edges[-1] = ncol
     for r in range(1, nranks):

@@ -70,7 +70,7 @@ class Simulation:
         # MPISPH_REBALANCE_THRESHOLD: for measuring what the threshold costs (the sums do not depend on it)
         self.rebalance_threshold = float(os.environ.get("MPISPH_REBALANCE_THRESHOLD", "1.2"))
         self.rebalance_by = rebalance_setting()
-        self._work_mark = (time.perf_counter(), d.reduce_s if hasattr(d, "reduce_s") else 0.0, 0)
+        self._work_mark = (time.perf_counter(), d.reduce_s, 0)     # (wall, time in reductions, step) at the last check
         self.rebalances = 0
         self._balanced_at = 0        # step of the last check
         self.stepper.before_build.append(self.maybe_rebalance)

@@ -256,8 +256,9 @@ def _pv_row32(i, nbr, count, x, y, packed, k32, kernel, with_beta):
         s_rho += m_j * vr * f_ij                                      # E1
         if with_beta:
             mu = h * vr / (r2 + eta2)                                 # E5
-            pi_ij = (-alpha * half * (c_i + packed[j, 4]) * mu + beta * mu * mu) / (half * (rho_i + packed[j, 2]))
+            pi_ij = (-alpha * half * (c_i + packed[j, 4]) * mu + beta * mu * mu) / (half * (rho_i + packed[j, 2]))  # E4
         else:
+            # E4 with beta = 0, E5 put in (as in _pv_row)
             pi_ij = -alpha * h * vr * (c_i + packed[j, 4]) / ((r2 + eta2) * (rho_i + packed[j, 2]))
         c_ij = m_j * (pr_i + packed[j, 3] + (pi_ij if vr < zero else zero)) * f_ij   # E2
         s_ax -= c_ij * x_ij
