@@ -1,7 +1,7 @@
 """A long fed channel read as time means over fixed reaches (channels carrying long waves).
 
     .venv/bin/python scripts/channel_windows.py RUN N_TARGET [N_REACH] [--reach X_A X_B ...]
-        [--windows 40 30 20 10] [--bin-m 20] [--x-from 100]
+        [--windows 40 30 20 10] [--bin-m 20] [--x-from 100] [--until T]
 
 The protocol's uniform reach (scripts/channels.py) cannot read a channel whose
 depth swings by several per cent as waves pass; a mean over a fixed reach
@@ -21,6 +21,9 @@ prints, as markdown tables:
    10 s windows of the longest window;
 4. n against N_TARGET, beta, and the momentum release of each bin over the
    longest window.
+
+``--until T`` reads the run as if it had ended at its last record at or
+before T (to set a longer run's reading beside an earlier one's).
 """
 import argparse
 import math
@@ -95,6 +98,21 @@ def bin_n_table(d, edges, window_s, n_target):
     return lines
 
 
+def until(d, t_end):
+    """The records ``d`` cut after the last one at or before ``t_end``."""
+    keep = int(np.searchsorted(d["time"], t_end + 1e-9, side="right"))
+    if keep == 0:
+        raise ProfileError(f"--until {t_end:g}: the records start at {float(d['time'][0]):.1f} s")
+    out = dict(d, n=keep, time=d["time"][:keep])
+    for k, v in d.items():
+        if isinstance(v, np.ndarray) and v.ndim == 2 and v.shape[0] == d["n"]:
+            out[k] = v[:keep]
+    out["impulse"] = {k: v[:keep] for k, v in d.get("impulse", {}).items()}
+    out["vertical"] = [dict(p, u=p["u"][:keep], z_mean=None if p["z_mean"] is None else p["z_mean"][:keep])
+                       for p in d.get("vertical", [])]
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run", help="the channel's run folder (profiles.h5)")
@@ -107,9 +125,12 @@ def main(argv=None):
                     help="window lengths ending at the last record (s; default 40 30 20 10)")
     ap.add_argument("--bin-m", type=float, default=20.0, help="bin length of tables 3 and 4 (m; default 20)")
     ap.add_argument("--x-from", type=float, default=100.0, help="first bin's start (m; default 100)")
+    ap.add_argument("--until", type=float, metavar="T", help="read the records up to T only (s)")
     a = ap.parse_args(argv)
     try:
         d = read(Path(a.run) / "profiles.h5")
+        if a.until is not None:
+            d = until(d, a.until)
     except ProfileError as exc:
         sys.stderr.write(f"channel_windows.py: error: {exc}\n")
         return 2

@@ -260,3 +260,15 @@ def test_channel_windows_reads_a_channel_at_normal_depth_as_its_target(tmp_path)
     (tmp_path / "bad").mkdir()
     (tmp_path / "bad" / "profiles.h5").write_text("not hdf5")
     assert cw.main([str(tmp_path / "bad"), str(n)]) == 2
+    # --until: a run 10 % shallow after 40 s, read up to 40 s, is on target; read whole, it is not
+    with h5py.File(tmp_path / "profiles.h5", "r+") as f:
+        depth = f["depth"][:]
+        depth[time > 40.0] = 0.9 * h
+        f["depth"][...] = depth
+    for argv, on_target in (([], False), (["--until", "40"], True)):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            assert cw.main([str(tmp_path), str(n), str(n), *argv]) == 0
+        assert ("| 100–370 m | +0.00 % (+0.00 %; +0.00 %;" in out.getvalue()) == on_target
+    assert "records 0.0–39.9 s" in out.getvalue()
+    assert cw.main([str(tmp_path), str(n), "--until", "-1"]) == 2
