@@ -32,11 +32,13 @@ CFL = 0.3
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
 
 
-# What the fed channels of docs/log/channels.md showed (2026-12-20), printed with every design
+# What the fed channels of docs/log/channels.md showed (2026-12-20/23), printed with every design
 CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 (rough and smooth), "
                     "within 0.8 % from about 110 m at D_a 0.2, and at D_a 0.1 within 0.5 % over 100-270 m as "
-                    "a 40 s mean, with long waves of 8-12 % in depth passing; at D_a 0.07 a 400 m channel was still "
-                    "filling at 130 s (-2 % over 100-370 m and rising)")
+                    "a 40 s mean, with long waves of 8-12 % in depth passing; at D_a 0.068 2.0 % low over "
+                    "100-370 m of a 400 m channel as a 40 s mean at 170 s, its velocity profile still settling")
+# the smallest D_a = dx/H at which a fed channel of the default model has been read (M4L, docs/log/channels.md)
+CHANNEL_MEASURED_D_A_MIN = 0.068
 CHANNEL_COST_RATIO = ("fed channels on 2 ranks alone took 1.2 (D_a 0.2) to 1.9-2.6 (D_a 0.07-0.1, full of water) "
                       "times this")
 
@@ -68,6 +70,10 @@ def warnings(d, model="paper"):
             "too viscous-smooth (the velocity profile is steeper than the log law)"
         out.append(f"E30 similarity number C_alpha D_a / kappa = {s:.2f} is far from 1: {kind}; "
                    f"dx = {cal.dx_for_similarity(d['depth'], d['alpha']):.3g} m brings it to 1 at alpha = {d['alpha']:g}")
+    if d["d_a"] < CHANNEL_MEASURED_D_A_MIN:
+        out.append(f"D_a = {d['d_a']:.3g}: no fed channel has been read below D_a {CHANNEL_MEASURED_D_A_MIN:g}, "
+                   f"where one read n 2.0 % low, and the error grew as D_a fell (docs/log/channels.md): "
+                   f"read n in your channel only where beta has stopped falling (scripts/channel_windows.py)")
     if d["froude"] < 1.0:
         out.append(f"subcritical flow (Froude {d['froude']:.2f}): use the controlled-velocity zone at the "
                    f"inlet (inflow.controlled_zone_dx = 10) and mind the downstream control")

@@ -36,7 +36,10 @@ def test_design_prints_the_chain(tmp_path):
     # E30's D_a 0.05 lies below the range where the band balance passed its checks: the one warning
     assert [ln for ln in out.splitlines() if ln.startswith("warning")] == [
         "warning        D_a = 0.0501: below D_a 0.06 the band balance missed most of the reaches it was "
-        "checked on (docs/log/calibrate.md); check C_rough with `mpisph calibrate`"]
+        "checked on (docs/log/calibrate.md); check C_rough with `mpisph calibrate`",
+        "warning        D_a = 0.0501: no fed channel has been read below D_a 0.068, where one read n 2.0 % low, "
+        "and the error grew as D_a fell (docs/log/channels.md): read n in your channel only where beta has "
+        "stopped falling (scripts/channel_windows.py)"]
     sc = load(tmp_path / "s.toml")                        # a valid scene
     assert sc.domain.periodic_x and "friction" in sc.effects
     assert sc.walls.c_rough == pytest.approx(c, rel=1e-3)
@@ -47,14 +50,16 @@ def test_design_prints_the_chain(tmp_path):
 
 def test_design_writes_the_manning_bed_at_the_target_n_by_default(tmp_path):
     """The default scene's bed is the Manning bed with the target's n, and
-    none of the paper wall's C_rough warnings is printed for it."""
+    none of the paper wall's C_rough warnings is printed for it: only the
+    one about the D_a (0.05) below the fed channels read so far."""
     r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--write-scene", tmp_path / "s.toml"])
     assert r.returncode == 0, r.stderr
     sc = load(tmp_path / "s.toml")
     assert "manning_friction" in sc.effects and "friction" not in sc.effects
     assert sc.walls.manning_n == pytest.approx(0.02 * cal.MANNING_IN_OVER_N, rel=1e-6)
     assert value(r.stdout, "n_in") == pytest.approx(sc.walls.manning_n, rel=1e-4)
-    assert "warnings       none" in r.stdout
+    warned = [ln for ln in r.stdout.splitlines() if ln.startswith("warning")]
+    assert len(warned) == 1 and "no fed channel has been read below D_a 0.068" in warned[0], warned
 
 
 def test_design_channel_scene_with_inflow(tmp_path):
@@ -112,6 +117,20 @@ def test_design_warns_where_the_band_balance_failed_its_checks():
     assert cal.BAND_FIT_RANGE["d_a"][0] < 0.1 / 1.909 < cal.BAND_CHECKED_D_A_MIN
     assert "below D_a 0.06 the band balance missed" in deep.stdout
     assert "band balance missed" not in shallow.stdout and "band balance was measured" not in shallow.stdout
+
+
+def test_design_warns_below_the_smallest_d_a_a_fed_channel_was_read_at():
+    """The default dx of q = 20, n 0.02 (E30 at alpha 0.01) puts D_a below the
+    M4L channel's 0.068, for either bed; the D_a 0.2 target of M5L is above it."""
+    from mpisph.design import CHANNEL_MEASURED_D_A_MIN
+    deep = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01])
+    shallow = cli(["design", "--discharge", 1.43, "--manning", 0.022, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
+    paper = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", "paper"])
+    assert deep.returncode == shallow.returncode == paper.returncode == 0, deep.stderr + shallow.stderr
+    assert value(deep.stdout, "D_a = dx/H") < CHANNEL_MEASURED_D_A_MIN < value(shallow.stdout, "D_a = dx/H")
+    assert "no fed channel has been read below D_a 0.068" in deep.stdout
+    assert "no fed channel has been read below" in paper.stdout
+    assert "no fed channel has been read below" not in shallow.stdout
 
 
 @pytest.mark.parametrize("args,msg", [
