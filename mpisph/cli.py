@@ -77,6 +77,10 @@ def _design_parser(sub):
     ap.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
                    help="add the hydrostatic re-initialisation (literal surface) every S seconds of simulated "
                         "time to the written scene (default 0: none; docs/log/channels.md measured 2 s)")
+    ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian",
+                   help="smoothing kernel of the written scene (default gaussian, the paper's)")
+    ap.add_argument("--h-over-dx", type=float, metavar="R",
+                   help="smoothing length h / dx of the written scene (default mpisph.design.H_OVER_DX)")
     ap.add_argument("--outflow-buffer", type=float, metavar="M",
                    help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
                         "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")
@@ -206,7 +210,8 @@ def design(args):
             speeds = row_speeds(z, u, max(1, round(args.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
         text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
                               inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds,
-                              outflow_buffer_m=_outflow_buffer(args, d), reinit_every_s=args.reinit_every)
+                              outflow_buffer_m=_outflow_buffer(args, d), reinit_every_s=args.reinit_every,
+                              kernel=args.kernel, h_over_dx=args.h_over_dx or des.H_OVER_DX)
         path = Path(args.write_scene)
         try:
             load_check = path.with_suffix(path.suffix + ".tmp")
@@ -403,8 +408,9 @@ def warmup():
     t0 = time.perf_counter()
     paper = [e for e in EFFECTS if e != "manning_friction"]         # one bed model at a time
     manning = [e for e in EFFECTS if e != "friction"]
-    for kernel, effects, pair_float in (("gaussian", paper, "float64"), ("wendland_c2", paper, "float64"),
-                                        ("gaussian", manning, "float64"), ("gaussian", paper, "float32")):
+    combos = [(kernel, effects, pair_float) for kernel in ("gaussian", "wendland_c2")
+              for effects in (paper, manning) for pair_float in ("float64", "float32")]
+    for kernel, effects, pair_float in combos:
         scene = from_dict({
             "effects": effects,
             "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
