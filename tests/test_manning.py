@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from mpisph.effects import manning as mp
 from mpisph.effects.manning import bed_segments
 from mpisph.kernels import bed as kbed
 from mpisph.kernels import grid as kgrid
@@ -73,21 +74,23 @@ def strip_fixture(depth, dx, u, band_rows, h_over_dx=1.5, length=6.0, extra_band
     return s
 
 
-def run_bed(s, n_manning, band, delta=None):
+def run_bed(s, n_manning, band, delta=None, min_depth=1e-3, x0=-1.0):
     """The Manning bed's passes with stations every ``delta`` (default dx)
-    from x = -1 m; returns (ax, ay, fx, fy, count, lost)."""
+    from x = x0; returns (ax, ay, fx, fy, count, lost)."""
     n, delta = s["n"], delta or s["dx"]
     ax, ay = np.zeros(n), np.zeros(n)
-    k0 = -int(round(1.0 / delta))
-    ns = int((s["length"] + 2.0) / delta) + 2
-    sums = [np.zeros(ns) for _ in range(4)]
-    accel = np.zeros(ns)
-    kbed.deposit(n, s["order"], s["x"], s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"], s["tx"], s["ty"],
-                 s["dist"], band, 0.0, k0, 1.0 / delta, *sums)
-    lost = kbed.station_forces(*sums, delta, G * n_manning ** 2, 1e-3, accel)
+    k0 = int(round(x0 / delta))
+    ns = int((s["length"] + 2.0 - x0) / delta) + 2
+    sums = [np.zeros(ns) for _ in range(5)]
+    accel, lost = np.zeros(ns), np.zeros(ns, np.int64)
+    top = kbed.station_tops(n, s["order"], s["x"], s["y"], s["dist"], 0.0, k0, 1.0 / delta, ns,
+                            mp.COLUMN_GAP_OVER_DX * s["dx"])
+    kbed.deposit(n, s["order"], s["x"], s["y"], top, s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"], s["tx"],
+                 s["ty"], s["dist"], band, 0.0, k0, 1.0 / delta, *sums)
+    kbed.station_forces(*sums, delta, G * n_manning ** 2, min_depth, accel, lost)
     fx, fy, count = kbed.band_forces(s["owned"], s["x"], s["mass"], s["dist"], band, s["tx"], s["ty"], 0.0, k0,
                                      1.0 / delta, accel, ax, ay)
-    return ax, ay, fx, fy, count, lost
+    return ax, ay, fx, fy, count, int(lost.sum())
 
 
 @pytest.mark.parametrize("band_rows", [1, 2])
@@ -131,6 +134,142 @@ def test_bed_force_opposes_the_depth_mean_velocity_and_vanishes_at_rest():
     s = strip_fixture(0.6, 0.1, 0.0, 1)
     ax = run_bed(s, 0.02, 0.1)[0]
     assert np.all(ax == 0.0)
+
+
+def cloud_fixture(x, y, vx, vy, mass, dx, segments, rho=1000.0):
+    """Any particles over non-periodic bed ``segments``, all owned, binned in a
+    grid of cells of 2 dx (for the sums only their order matters)."""
+    n = len(x)
+    cs = 2.0 * dx
+    nx, ny = int(math.ceil((x.max() + 2.0) / cs)) + 4, int(math.ceil((y.max() + 1.0) / cs)) + 1
+    s = dict(x=x, y=y, vx=vx, vy=vy, rho=np.full(n, rho), mass=mass, dx=dx, owned=n, n=n,
+             length=float(x.max()) + 1.0, order=np.zeros(n, np.int64), cell_start=np.zeros(nx * ny + 1, np.int64))
+    kgrid.bin_particles(x, y, np.arange(n, dtype=np.int64), n, 0.0, 0.0, 1.0 / cs, -3, nx, ny, s["cell_start"],
+                        s["order"])
+    s["dist"], s["tx"], s["ty"] = np.zeros(n), np.zeros(n), np.zeros(n)
+    kbed.bed_distance(n, x, y, np.array(segments, float), 0.0, 0.0, s["dist"], s["tx"], s["ty"])
+    return s
+
+
+def inclined_lattice(theta_deg, depth=1.0, dx=0.05, u=3.0, length=12.0):
+    """A lattice of ``depth`` (normal to the bed) over a bed falling at theta
+    from (0, y0) for ``length`` m of bed, moving at u along it; with its bed
+    coordinate s of every particle."""
+    th = math.radians(theta_deg)
+    cos, sin = math.cos(th), math.sin(th)
+    y0 = length * sin + 1.0
+    ss, nn = np.meshgrid((np.arange(int(round(length / dx))) + 0.5) * dx,
+                         (np.arange(int(round(depth / dx))) + 0.5) * dx, indexing="ij")
+    ss, nn = ss.ravel(), nn.ravel()
+    x, y = ss * cos + nn * sin, y0 - ss * sin + nn * cos
+    n = len(x)
+    s = cloud_fixture(x, y, np.full(n, u * cos), np.full(n, -u * sin), np.full(n, 1000.0 * dx * dx), dx,
+                      [[0.0, y0, length * cos, y0 - length * sin]])
+    s["s"] = ss
+    return s
+
+
+@pytest.mark.parametrize("theta", [0.0, 30.0])
+def test_bed_drawn_with_a_slope_takes_the_stress_per_unit_bed_length(theta):
+    """On a bed drawn at 30 degrees (not gravity tilted) the band carries
+    rho g n^2 U^2 / h^(1/3) per metre of bed, h the depth normal to the bed,
+    within 1 % over the reach away from the ends; the vertical-strip geometry
+    of before gave 1 - cos^(4/3)(30 deg) = 17 % less."""
+    depth, dx, u, n_m = 1.0, 0.05, 3.0, 0.02
+    s = inclined_lattice(theta, depth, dx, u)
+    ax, ay, _, _, count, lost = run_bed(s, n_m, dx)
+    th = math.radians(theta)
+    along = ax * math.cos(th) - ay * math.sin(th)          # the component along the bed, downhill positive
+    inner = (s["s"] > 3.0) & (s["s"] < 9.0)
+    force_per_m = float(np.sum(s["mass"][inner] * along[inner])) / 6.0
+    tau = 1000.0 * G * n_m ** 2 * u * u / depth ** (1.0 / 3.0)
+    assert count > 0 and lost <= 2                      # a corner station at an end of the slanted lattice
+    assert abs(force_per_m / -tau - 1) < 0.01, force_per_m / -tau
+
+
+def test_spray_above_the_surface_does_not_count_in_the_column():
+    """Fast drops 0.5 m above a column (a gap of 5 dx) change nothing: the
+    band's accelerations are bitwise those without them; counted in the
+    column, as the vertical strips of before counted them, they would add
+    to its depth and speed."""
+    dx = 0.1
+    xs, ys = np.meshgrid((np.arange(60) + 0.5) * dx, (np.arange(10) + 0.5) * dx, indexing="ij")
+    x, y = xs.ravel(), ys.ravel()
+    n, drops = len(x), np.arange(100, 500, 50)
+    bed = [[0.0, 0.0, 6.0, 0.0]]
+    calm = cloud_fixture(x, y, np.full(n, 3.0), np.zeros(n), np.full(n, 10.0), dx, bed)
+    xd = np.concatenate([x, x[drops]])
+    spray = cloud_fixture(xd, np.concatenate([y, np.full(len(drops), 1.5)]),
+                          np.concatenate([np.full(n, 3.0), np.full(len(drops), 12.0)]), np.zeros(len(xd)),
+                          np.full(len(xd), 10.0), dx, bed)
+    a0, a1 = run_bed(calm, 0.02, dx)[0], run_bed(spray, 0.02, dx)[0][:n]
+    assert np.array_equal(a0, a1) and np.all(a0[y < dx] < 0.0)
+
+
+def test_water_on_a_deck_over_dry_bed_gives_no_force_and_a_bandless_column_is_lost():
+    """A slab of water 2 m above the bed (on a deck) is not the bed's column:
+    no force, nothing lost.  A column whose lowest row is 1.5 dx above the bed
+    (within the 2 dx gap, outside the band r0 = dx) is: no band, so its
+    stations are counted as lost and give no force."""
+    dx = 0.1
+    xs, ys = np.meshgrid((np.arange(40) + 0.5) * dx, np.arange(5) * dx, indexing="ij")
+    x, y = xs.ravel(), ys.ravel()
+    n = len(x)
+    deck = cloud_fixture(x, y + 2.0, np.full(n, 3.0), np.zeros(n), np.full(n, 10.0), dx, [[0.0, 0.0, 6.0, 0.0]])
+    ax, ay, fx, fy, count, lost = run_bed(deck, 0.02, dx)
+    assert count == 0 and lost == 0 and fx == 0.0 and np.all(ax == 0.0)
+    low = cloud_fixture(x, y + 1.5 * dx, np.full(n, 3.0), np.zeros(n), np.full(n, 10.0), dx, [[0.0, 0.0, 6.0, 0.0]])
+    ax, ay, fx, fy, count, lost = run_bed(low, 0.02, dx)
+    assert count == 0 and fx == 0.0 and lost == 41        # the 41 stations 0 .. 4 m that hold its water
+
+
+def test_the_stress_follows_the_depth_mean_velocity_not_the_bands():
+    """A sheared column, u rising linearly from 0.5 m/s at the bed row to
+    4.5 m/s at the top: the stress is that of the depth-mean velocity (to
+    1e-12), five times the band's own speed."""
+    depth, dx, n_m = 1.0, 0.1, 0.02
+    s = strip_fixture(depth, dx, 0.0, 1)
+    s["vx"] = 0.5 + 4.0 * (s["y"] - 0.05) / (depth - 0.1)
+    _, _, fx, _, _, lost = run_bed(s, n_m, dx)
+    u_mean = float(np.mean(s["vx"][:s["owned"]]))
+    tau = 1000.0 * G * n_m ** 2 * u_mean ** 2 / depth ** (1.0 / 3.0)
+    assert lost == 0 and u_mean == pytest.approx(2.5, rel=1e-12)
+    assert fx / s["length"] == pytest.approx(-tau, rel=1e-12)
+
+
+def test_band_shares_go_by_mass_not_by_count():
+    """Band particles of masses m and 3 m side by side get the same
+    acceleration (their force in proportion to their mass), and the band
+    still carries the stress of its column."""
+    depth, dx, u, n_m = 1.0, 0.1, 3.0, 0.02
+    s = strip_fixture(depth, dx, u, 1)
+    band = s["dist"] < dx
+    heavy = band & (np.floor(s["x"] / dx).astype(int) % 2 == 0)
+    s["mass"] = np.where(heavy, 3.0, 1.0) * s["mass"]
+    s["rho"] = np.where(heavy, 3.0, 1.0) * s["rho"]            # the same volumes: the column's depth stays
+    ax, _, fx, _, _, _ = run_bed(s, n_m, dx)
+    owned_band = band[:s["owned"]]
+    a = ax[:s["owned"]][owned_band]
+    assert np.ptp(a) <= 1e-12 * abs(a[0])
+    m = s["mass"][:s["owned"]][owned_band]
+    column_mass = float(np.sum(s["mass"][:s["owned"]])) / s["length"]
+    rho = column_mass / depth
+    tau = rho * G * n_m ** 2 * u * u / depth ** (1.0 / 3.0)
+    assert float(np.sum(m * a)) / s["length"] == pytest.approx(-tau, rel=1e-12)
+
+
+def test_a_film_thinner_than_min_depth_gets_no_force():
+    """The min_depth guard: a column thinner than min_depth gives no force
+    and is not counted as lost."""
+    dx = 0.1
+    x = (np.arange(30) + 0.5) * dx
+    n = len(x)
+    s = cloud_fixture(x, np.full(n, 0.05), np.full(n, 3.0), np.zeros(n), np.full(n, 1000.0 * dx * 1e-4), dx,
+                      [[0.0, 0.0, 6.0, 0.0]])
+    ax, _, fx, _, count, lost = run_bed(s, 0.02, dx, min_depth=1e-3)      # depth 1e-4 m
+    assert count == n and fx == 0.0 and lost == 0 and np.all(ax == 0.0)
+    ax, _, fx, _, _, _ = run_bed(s, 0.02, dx, min_depth=1e-5)
+    assert fx < 0.0
 
 
 BASE = {"effects": ["pressure", "gravity", "lennard_jones_walls", "manning_friction"],

@@ -21,13 +21,19 @@ the bed shear (docs/log/channels.md measures it).  The shallow-water models
 engineers calibrate (HEC-RAS 2D, TELEMAC-2D) close the bed the same way.
 
 Which walls: segments whose fluid side faces up (unit normal n_y >= 0.5,
-beds sloping up to 60 degrees); the columns are vertical, the stress acts
-along the bed under each band particle, per unit of horizontal length (on a
-bed sloping at theta that is cos(theta) of the stress per unit bed length:
-1.5 % at 10 degrees).  Other walls (a gate, a tank's sides) get none.  The
-band: fluid particles closer than r0 to a bed segment (E17's r0).  A
-station under water with no band particle near gives no force (``lost``
-counts them; a flowing band is dense).
+beds sloping up to 60 degrees).  The stations are vertical strips spaced
+horizontally; H is their vertical depth, the stress acts along the bed at
+the depth normal to it, h = H cos(theta), over the bed length under each
+strip, D / cos(theta) (kernels.bed): a bed drawn with a real slope and the
+same channel as a horizontal bed under tilted gravity get the same stress.
+Other walls (a gate, a tank's sides) get none.  The band: fluid particles
+closer than r0 to a bed segment (E17's r0).  The water column of a station
+is its connected water: from the bed up to the first vertical gap wider
+than 2 dx (kernels.bed.station_tops), so spray, a jump's detached drops or
+water on a deck above dry ground do not count in H and U.  A station under
+water with no band particle near gives no force: ``lost`` counts them
+(the counter ``friction_lost_stations``, each station once over the ranks;
+a flowing band is dense).
 """
 import math
 
@@ -38,6 +44,7 @@ from .base import TalliedForce
 from .registry import register
 
 UP_FACING = 0.5     # a segment is a bed when its unit normal's y component is at least this
+COLUMN_GAP_OVER_DX = 2.0    # a vertical gap wider than this many dx ends a station's connected water
 
 
 def bed_segments(segments):
@@ -68,10 +75,13 @@ class ManningFriction(TalliedForce):
         self.delta = self.period / max(1, round(self.period / dx)) if self.period else dx
         self.band = scene.r0
         self.min_depth = 0.01 * dx
+        self.gap = COLUMN_GAP_OVER_DX * dx
+        self.x_max = d.x_max_m
         self.segments = bed_segments(scene.walls.segments)
         self.dist = self.tx = self.ty = self.vol = np.zeros(0)
         self.touching = 0
-        self.lost = 0                 # stations under water with no band particle, last stage
+        self.k0 = 0
+        self.s_lost = np.zeros(0, np.int64)
 
     def radius(self):
         # a band particle reads its stations within D, a station the particles within D of it;
@@ -84,7 +94,8 @@ class ManningFriction(TalliedForce):
         k0 = math.floor((g.x0 + g.col0 * g.cell_size - self.x_min) / self.delta) - 1
         ns = int(math.ceil(g.nx * g.cell_size / self.delta)) + 3
         if len(getattr(self, "s_vol", ())) != ns:
-            self.s_vol, self.s_mass, self.s_q, self.s_band, self.accel = (np.zeros(ns) for _ in range(5))
+            self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin, self.accel = (np.zeros(ns) for _ in range(6))
+            self.s_lost = np.zeros(ns, np.int64)
         return k0
 
     def rates(self, ctx):
@@ -96,10 +107,14 @@ class ManningFriction(TalliedForce):
         np.divide(f.mass[:n], f.rho[:n], out=self.vol[:n])
         k0 = self._stations(g)
         inv = 1.0 / self.delta
-        kbed.deposit(g.cell_start[-1], ctx.order, f.x, self.vol, f.mass, f.vx, f.vy, self.tx, self.ty, self.dist,
-                     self.band, self.x_min, k0, inv, self.s_vol, self.s_mass, self.s_q, self.s_band)
-        self.lost = kbed.station_forces(self.s_vol, self.s_mass, self.s_q, self.s_band, self.delta,
-                                        self.g * self.n * self.n, self.min_depth, self.accel)
+        n_grid = g.cell_start[-1]
+        top = kbed.station_tops(n_grid, ctx.order, f.x, f.y, self.dist, self.x_min, k0, inv, len(self.s_vol),
+                                self.gap)
+        kbed.deposit(n_grid, ctx.order, f.x, f.y, top, self.vol, f.mass, f.vx, f.vy, self.tx, self.ty, self.dist,
+                     self.band, self.x_min, k0, inv, self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin)
+        kbed.station_forces(self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin, self.delta,
+                            self.g * self.n * self.n, self.min_depth, self.accel, self.s_lost)
+        self.k0 = k0
         fx, fy, count = kbed.band_forces(f.n_owned, f.x, f.mass, self.dist, self.band, self.tx, self.ty, self.x_min,
                                          k0, inv, self.accel, f.ax, f.ay)
         self.tally.add_stage(fx, fy)
@@ -110,4 +125,18 @@ class ManningFriction(TalliedForce):
         force of the last stage and its impulse since the start, summed over
         the ranks (collective); profiles.h5 records the impulse as
         ``impulse/friction_x``."""
-        return {} if self.decomp is None else self.tally.summed(self.decomp, "friction", self.touching)
+        if self.decomp is None:
+            return {}
+        out = self.tally.summed(self.decomp, "friction", self.touching)
+        out["friction_lost_stations"] = int(self.decomp.sum([self.lost_here()])[0])
+        return out
+
+    def lost_here(self):
+        """Stations of the last stage with water but no band particle, counted
+        where this rank owns the station's centre (inside the domain: a
+        periodic image is not counted twice)."""
+        if not self.s_lost.any():
+            return 0
+        xs = self.x_min + (self.k0 + np.arange(len(self.s_lost))) * self.delta
+        inside = (xs >= self.x_min) & (xs < self.x_max)
+        return int(np.count_nonzero((self.s_lost > 0) & inside & self.decomp.owns(xs)))

@@ -4,27 +4,36 @@ spread over the fluid particles next to it (mpisph.effects.manning says why).
 The bed is cut into stations, vertical strips centred at x_s = x_0 + s D
 (D = dx by default).  Each particle belongs to its two nearest stations with
 the linear weights l_s(x) = max(0, 1 - |x - x_s| / D), which sum to one.
-Three passes per Runge-Kutta stage:
+Four passes per Runge-Kutta stage:
 
 * :func:`bed_distance`: each particle's distance to the nearest bed segment
   and that segment's unit tangent t, from its position alone, so owned and
   halo particles get the same values on any decomposition; the band is the
   particles closer than ``band`` (r0) to the bed;
+* :func:`station_tops`: each station's connected water column.  Its
+  particles (those of weight l_s > 0) sorted by height; the column starts at
+  the lowest if that one lies within ``gap`` of the bed, and ends below the
+  first vertical gap wider than ``gap`` (spray above the surface, the water
+  on a deck above dry ground, are not part of it);
 * :func:`deposit`: per station, sum l_s V_j, l_s m_j and l_s V_j (v_j . t_j)
-  over every particle (V_j = m_j / rho_j), and l_s m_j over the band: the
-  column's depth H_s = sum l V / D (the liquid area per unit length, as
-  ``profiles.h5`` measures depth), its mass M_s, its discharge and depth-mean
-  tangential velocity U_s, and the band's mass B_s;
+  over the particles of its connected column (V_j = m_j / rho_j), and
+  l_s m_j and l_s m_j t_y over the band: the column's vertical depth
+  H_s = sum l V / D (the liquid area per unit of horizontal length), its
+  mass M_s, its discharge and depth-mean tangential velocity U_s, the band's
+  mass B_s and the bed's sin(theta) = -t_y under it;
 * :func:`station_forces` and :func:`band_forces`: the station's bed force
-  F_s = -D g n^2 |U_s| U_s M_s / H_s^(4/3) (E8 read as a stress: rho g n^2
-  |U| U / H^(1/3) with rho = M / H), and band particle i receives
-  sum_s F_s l_s(x_i) m_i / B_s.  For every station the weights
-  l_s(x_i) m_i / B_s sum to one over the band, so the band carries exactly
-  sum_s F_s, however many particles it holds.
+  F_s = -D g n^2 |U_s| U_s M_s / (H_s^(4/3) cos^(4/3) theta): the stress
+  rho g n^2 |U| U / h^(1/3) at the depth normal to the bed, h = H cos theta,
+  over the bed length D / cos theta under the strip (rho = M / (H D)); band
+  particle i receives sum_s F_s l_s(x_i) m_i / B_s.  For every station the
+  weights l_s(x_i) m_i / B_s sum to one over the band, so the band carries
+  exactly sum_s F_s, however many particles it holds.  On a horizontal bed
+  (tilted gravity) cos theta is exactly 1 and the force is E8's as before.
 
 :func:`deposit` visits the particles in the lists' grid order (cells column
 by column, bottom to top, particles within a cell by global id), so every
-station's sums run in the same order whatever the decomposition.
+station's sums run in the same order whatever the decomposition; a
+station's column depends only on the set of its particles' heights.
 """
 import math
 
@@ -67,59 +76,116 @@ def bed_distance(n, x, y, seg, x_min, period, dist, tx, ty):
         ty[i] = by
 
 
+def _station(x, x0, k0, inv_delta):
+    """(k, w1): the local index of particle x's left station and the right one's weight."""
+    f = (x - x0) * inv_delta
+    fl = np.floor(f)
+    return int(fl) - k0, f - fl
+
+
+_station = jit(inline="always")(_station)
+
+
 @jit
-def deposit(n, order, x, vol, mass, vx, vy, tx, ty, dist, band, x0, k0, inv_delta, s_vol, s_mass, s_q, s_band):
+def station_tops(n, order, x, y, dist, x0, k0, inv_delta, ns, gap):
+    """``top[k]``: the height of the highest particle of station k's connected
+    column (module docstring); -inf where the lowest particle of the station
+    is farther than ``gap`` from the bed or the station has none."""
+    count = np.zeros(ns + 1, np.int64)
+    for m in range(n):
+        k, w1 = _station(x[order[m]], x0, k0, inv_delta)
+        if 0 <= k < ns:
+            count[k + 1] += 1
+        if w1 > 0.0 and 0 <= k + 1 < ns:
+            count[k + 2] += 1
+    start = np.cumsum(count)
+    fill = start[:ns].copy()
+    ys = np.empty(start[ns])
+    ds = np.empty(start[ns])
+    for m in range(n):
+        j = order[m]
+        k, w1 = _station(x[j], x0, k0, inv_delta)
+        if 0 <= k < ns:
+            ys[fill[k]] = y[j]
+            ds[fill[k]] = dist[j]
+            fill[k] += 1
+        if w1 > 0.0 and 0 <= k + 1 < ns:
+            ys[fill[k + 1]] = y[j]
+            ds[fill[k + 1]] = dist[j]
+            fill[k + 1] += 1
+    top = np.full(ns, -np.inf)
+    for k in range(ns):
+        a, b = start[k], start[k + 1]
+        if b == a:
+            continue
+        idx = np.argsort(ys[a:b], kind="mergesort") + a
+        if ds[idx[0]] > gap:
+            continue
+        t = ys[idx[0]]
+        for i in range(1, b - a):
+            if ys[idx[i]] - t > gap:
+                break
+            t = ys[idx[i]]
+        top[k] = t
+    return top
+
+
+@jit
+def deposit(n, order, x, y, top, vol, mass, vx, vy, tx, ty, dist, band, x0, k0, inv_delta,
+            s_vol, s_mass, s_q, s_band, s_sin):
     """The stations' sums (module docstring) over the particles
-    ``order[:n]``; station k of the arrays sits at x0 + (k0 + k) D
-    (``inv_delta`` = 1 / D; x0 the global origin, so that a particle's
-    weights are the same numbers on every rank).  Particles beyond the
-    arrays' stations add nothing there."""
+    ``order[:n]`` of each station's connected column (``y <= top``); station
+    k of the arrays sits at x0 + (k0 + k) D (``inv_delta`` = 1 / D; x0 the
+    global origin, so that a particle's weights are the same numbers on
+    every rank).  Particles beyond the arrays' stations add nothing there."""
     ns = len(s_vol)
     s_vol[:] = 0.0
     s_mass[:] = 0.0
     s_q[:] = 0.0
     s_band[:] = 0.0
+    s_sin[:] = 0.0
     for m in range(n):
         j = order[m]
-        f = (x[j] - x0) * inv_delta
-        fl = np.floor(f)
-        w1 = f - fl
-        k = int(fl) - k0
+        k, w1 = _station(x[j], x0, k0, inv_delta)
         q = vol[j] * (vx[j] * tx[j] + vy[j] * ty[j])
         b = mass[j] if dist[j] < band else 0.0
-        if 0 <= k < ns:
+        if 0 <= k < ns and y[j] <= top[k]:
             w = 1.0 - w1
             s_vol[k] += w * vol[j]
             s_mass[k] += w * mass[j]
             s_q[k] += w * q
             s_band[k] += w * b
-        if 0 <= k + 1 < ns:
+            s_sin[k] += w * b * ty[j]
+        if 0 <= k + 1 < ns and y[j] <= top[k + 1]:
             s_vol[k + 1] += w1 * vol[j]
             s_mass[k + 1] += w1 * mass[j]
             s_q[k + 1] += w1 * q
             s_band[k + 1] += w1 * b
+            s_sin[k + 1] += w1 * b * ty[j]
 
 
 @jit
-def station_forces(s_vol, s_mass, s_q, s_band, delta, g_n2, min_depth, per_band_mass):
+def station_forces(s_vol, s_mass, s_q, s_band, s_sin, delta, g_n2, min_depth, per_band_mass, lost):
     """``per_band_mass[k]`` = F_k / B_k, the acceleration station k gives
     the band (before its weight l_k); 0 where the column is shallower than
-    ``min_depth`` or the station has no band.  Returns the number of
-    stations with water but no band near (their force is lost)."""
-    lost = 0
+    ``min_depth`` or the station has no band.  ``lost[k]`` is 1 where a
+    station has water (``min_depth`` or more) but no band particle: its
+    force is lost."""
     for k in range(len(s_vol)):
         per_band_mass[k] = 0.0
+        lost[k] = 0
         depth = s_vol[k] / delta
         if depth < min_depth:
             continue
         if s_band[k] <= 0.0:
-            lost += 1
+            lost[k] = 1
             continue
         u = s_q[k] / s_vol[k]
-        # F = -D g n^2 |U| U M / H^(4/3), M = s_mass / D
-        force = -g_n2 * abs(u) * u * s_mass[k] / (depth * depth ** (1.0 / 3.0))
+        sin = s_sin[k] / s_band[k]                      # exactly 0 on a horizontal bed, so cos is exactly 1
+        # F = -D g n^2 |U| U M / (H cos)^(4/3), M = s_mass / D
+        hn = depth * math.sqrt(1.0 - sin * sin)
+        force = -g_n2 * abs(u) * u * s_mass[k] / (hn * hn ** (1.0 / 3.0))
         per_band_mass[k] = force / s_band[k]
-    return lost
 
 
 @pjit
