@@ -10,6 +10,7 @@ written.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
 import math
 import tomllib
@@ -17,12 +18,27 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .effects import EFFECTS, sections as effect_sections
+from .effects.outflow import OutflowParams
 from .kernels.integrate import STAGE_WEIGHTS
 from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
 from .params import SceneError, bounded, check_bounds, number_list  # noqa: F401  (re-exported)
 
 
 H_OVER_DX_RANGE = (0.8, 2.5)
+# walls.manning_n (manning_friction), s m^-1/3: a bed outside it is a typo (0.3 for 0.03, 3.0), not a river.
+# The top is Chow's (Open-Channel Hydraulics, 1959, table 5-6) roughest tabulated surfaces: dense willows and
+# flood plains of heavy brush and timber, 0.15-0.20.  His smoothest are lucite and glass (0.008-0.010); the
+# bottom lies below them, since the paper's SPH rows flow at n = 0.0074-0.0078 (cases/reference: Table 1's
+# C_rough 0.0005 rows; Table 2's through E8), which mpisph/paper_reach.py feeds the Manning bed as its n, and a
+# calibration (mpisph calibrate --model manning) steps the bed's n by n_target / n_sim, a few % below the target.
+MANNING_N_RANGE = (0.005, 0.2)
+# walls.c_rough (friction, E16-E17: tau_f = rho C_rough |v|^2 on the band), dimensionless.  0 is a frictionless
+# wall (cases/developing_channel_q2_lj.toml, lj_channel_q10*.toml).  The paper's Tables 1-2 use 0.0005-0.008
+# (cases/reference), the cases up to 0.02 (uniform_reach_tiny.toml); above about 0.02 the model's n stops
+# growing (it saturated near 0.030 for C_rough >= 0.021, docs/log/calibrate.md), so 0.05 leaves room for
+# calibrations and a skin-friction coefficient of a rough river bed (g n^2 / H^(1/3) = 0.04 at n = 0.05,
+# H = 0.3 m), and refuses a misplaced decimal (0.4 for 0.004).
+C_ROUGH_RANGE = (0.0, 0.05)
 
 
 
@@ -276,10 +292,17 @@ def _section(path, name, cls, table):
     allowed = [f.name for f in dataclasses.fields(cls)]
     for key, value in table.items():
         if key not in allowed:
-            raise SceneError(path, f"{name}.{key}", f"unknown key; allowed in [{name}]: {', '.join(allowed)}")
+            raise SceneError(path, f"{name}.{key}",
+                             f"unknown key; {did_you_mean(key, allowed)}allowed in [{name}]: {', '.join(allowed)}")
         setattr(obj, key, _typed(path, f"{name}.{key}", value, getattr(obj, key)))
     return obj
 
+
+def did_you_mean(name, allowed):
+    """``"did you mean 'x'? "`` with the allowed name closest to ``name``
+    (difflib), or "" when none is close."""
+    close = difflib.get_close_matches(str(name), [str(a) for a in allowed], n=1)
+    return f"did you mean {close[0]!r}? " if close else ""
 
 
 def with_settings(text, settings, who="mpisph"):
@@ -304,7 +327,11 @@ def with_settings(text, settings, who="mpisph"):
 
 
 def load(path) -> Scene:
-    """Read and validate a scene file; raise :class:`SceneError` on bad input."""
+    """Read and validate a scene file; raise :class:`SceneError` on bad input.
+
+    Beyond :func:`from_dict`: the keys a file must give (REQUIRED_KEYS) and
+    the bed's coefficient in its plausible range (MANNING_N_RANGE,
+    C_ROUGH_RANGE), checks that scenes built in code skip (_validate_file)."""
     path = Path(path)
     try:
         text = path.read_text()
@@ -314,7 +341,9 @@ def load(path) -> Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, None, f"malformed TOML: {exc}") from None
-    return from_dict(data, path)
+    scene = from_dict(data, path)
+    _validate_file(scene, data, path)
+    return scene
 
 
 def from_dict(data, path="<scene>") -> Scene:
@@ -333,9 +362,68 @@ def from_dict(data, path="<scene>") -> Scene:
                 setattr(scene, key, _typed(path, key, value, getattr(scene, key)))
         else:
             allowed = sorted(list(TOP_KEYS) + [f"[{s}]" for s in SECTIONS])
-            raise SceneError(path, key, f"unknown key; allowed at top level: {', '.join(allowed)}")
+            raise SceneError(path, key, f"unknown key; {did_you_mean(key, list(TOP_KEYS) + list(SECTIONS))}"
+                                        f"allowed at top level: {', '.join(allowed)}")
+    _validate_effects(scene.effects, path)
+    _validate_effect_sections(data, scene.effects, path)        # needs the raw keys: a section given
     validate(scene, path)
     return scene
+
+
+# what a scene misses when a section is given but its effect is not named
+UNUSED_SECTION = {"outflow": "the channel has no outlet", "inflow": "no water enters"}
+# keys that a scene file naming the effect must give: their defaults are placeholders, not a channel
+# (outflow.x_m = 1e30 lies beyond every domain; the inflow's q = 1 m^2/s through 0.5 m is no one's river).
+# A scene built in code (mpisph warmup: every effect, on the defaults) may leave them out.
+REQUIRED_KEYS = {"inflow": ("discharge_m2s", "depth_m"), "outflow": ("x_m",)}
+
+
+def _validate_effect_sections(data, effects, path):
+    """Refuse an effect's section (effects.registry: [inflow], [outflow],
+    [density_filter], ...) given in the TOML while the effect is not in
+    ``effects``: nothing would read it."""
+    for key in data:
+        if key in EFFECT_SECTIONS and EFFECT_SECTIONS[key][1] not in effects:
+            effect = EFFECT_SECTIONS[key][1]
+            why = f" ({UNUSED_SECTION[key]})" if key in UNUSED_SECTION else ""
+            raise SceneError(path, key, f"[{key}] is given but {effect!r} is not in effects, so nothing reads "
+                                        f"it{why}: add {effect!r} to effects or remove [{key}]")
+
+
+def _validate_file(scene, data, path):
+    """What a scene *file* must also satisfy (load; not a scene built in
+    code, which mpisph design, calibrate and warmup check themselves): the
+    sections with no usable defaults given, and the bed's coefficient in its
+    plausible range."""
+    for effect, keys in REQUIRED_KEYS.items():
+        if effect not in scene.effects:
+            continue
+        table = data.get(effect)
+        if not isinstance(table, dict):
+            raise SceneError(path, effect, f"{effect!r} is in effects but the scene has no [{effect}] section: "
+                                           f"add [{effect}] with {', '.join(keys)} or remove {effect!r} "
+                                           f"from effects")
+        for k in keys:
+            if k not in table:
+                default = getattr(EFFECT_SECTIONS[effect][0](), k)
+                raise SceneError(path, f"{effect}.{k}", f"must be given where {effect!r} is in effects (its "
+                                                        f"default {default:g} is a placeholder)")
+    if "x_m" in (data.get("outflow") or {}):
+        _validate_outlet(scene, path, given=True)
+    _validate_bed_coefficients(scene, path)
+
+
+def _validate_bed_coefficients(scene, path):
+    """walls.manning_n within MANNING_N_RANGE where the scene runs the
+    Manning bed, walls.c_rough within C_ROUGH_RANGE where it runs E17."""
+    w = scene.walls
+    for effect, key, (lo, hi), unit in (("manning_friction", "manning_n", MANNING_N_RANGE, " s/m^(1/3)"),
+                                        ("friction", "c_rough", C_ROUGH_RANGE, "")):
+        v = getattr(w, key)
+        if effect in scene.effects and not lo <= v <= hi:
+            raise SceneError(path, f"walls.{key}", f"must lie in [{lo:g}, {hi:g}]{unit} where {effect!r} is in "
+                                                   f"effects (got {v:g}; see mpisph.scene."
+                                                   f"{'MANNING_N_RANGE' if key == 'manning_n' else 'C_ROUGH_RANGE'})")
 
 
 def validate(scene: Scene, path):
@@ -352,6 +440,7 @@ def validate(scene: Scene, path):
     _validate_walls(scene, path)
     _validate_domain(scene, path)
     _validate_bed(scene, path)
+    _validate_outlet(scene, path)
     for e in effects:
         EFFECTS[e].check(scene, path)       # each effect's checks across keys (effects.base.Effect.check)
     _validate_time_and_output(scene, path)
@@ -363,7 +452,8 @@ def _validate_effects(effects, path):
         raise SceneError(path, "effects", f"must list at least one effect; known: {', '.join(EFFECTS)}")
     for e in effects:
         if not isinstance(e, str) or e not in EFFECTS:
-            raise SceneError(path, "effects", f"unknown effect {e!r}; known: {', '.join(EFFECTS)}")
+            raise SceneError(path, "effects", f"unknown effect {e!r}; {did_you_mean(e, EFFECTS)}"
+                                              f"known: {', '.join(EFFECTS)}")
     if len(set(effects)) != len(effects):
         raise SceneError(path, "effects", "lists an effect twice")
     for e in effects:
@@ -426,8 +516,44 @@ def _validate_domain(scene, path):
     for i, b in enumerate(scene.fluid):
         if not (b.x_max_m > b.x_min_m and b.y_max_m > b.y_min_m):
             raise SceneError(path, f"fluid[{i}]", "needs x_max_m > x_min_m and y_max_m > y_min_m")
+        if b.y_max_m > d.y_max_m:
+            raise SceneError(path, f"fluid[{i}].y_max_m", f"the block's surface y = {b.y_max_m:g} m lies above "
+                                                         f"domain.y_max_m = {d.y_max_m:g}: raise domain.y_max_m "
+                                                         f"above it or lower fluid[{i}].y_max_m")
         if not (d.x_min_m <= b.x_min_m and b.x_max_m <= d.x_max_m and d.y_min_m <= b.y_min_m and b.y_max_m <= d.y_max_m):
             raise SceneError(path, f"fluid[{i}]", "must lie inside the [domain] box")
+    if "inflow" in scene.effects:
+        c = scene.inflow
+        top = c.bed_y_m + c.depth_m
+        if top > d.y_max_m:
+            raise SceneError(path, "inflow.depth_m", f"the inflow's surface inflow.bed_y_m + inflow.depth_m = "
+                                                     f"{c.bed_y_m:g} + {c.depth_m:g} = {top:g} m lies above "
+                                                     f"domain.y_max_m = {d.y_max_m:g}: raise domain.y_max_m above "
+                                                     f"it or lower inflow.depth_m")
+
+
+OUTLET_UNSET = OutflowParams().x_m   # outflow.x_m's default (beyond every domain): a scene built in code may keep it
+
+
+def _validate_outlet(scene, path, given=False):
+    """The outlet, outflow.x_m, inside the domain's x range and not past
+    the downstream end of the walls (walls.segments): water must reach it
+    over a bed.  Its default (OUTLET_UNSET) passes unless ``given`` (a scene
+    file sets it: load)."""
+    if "outflow" not in scene.effects:
+        return
+    d, x = scene.domain, scene.outflow.x_m
+    if x == OUTLET_UNSET and not given:
+        return
+    if not d.x_min_m <= x <= d.x_max_m:
+        raise SceneError(path, "outflow.x_m", f"must lie in the domain's x range [domain.x_min_m, domain.x_max_m] "
+                                              f"= [{d.x_min_m:g}, {d.x_max_m:g}] (got {x:g})")
+    if scene.walls.segments:
+        end = max(max(s[0], s[2]) for s in scene.walls.segments)
+        if x > end:
+            raise SceneError(path, "outflow.x_m", f"lies past the end of the bed: walls.segments reach "
+                                                  f"x = {end:g} m (got {x:g}); move the outlet upstream or "
+                                                  f"extend the segments")
 
 
 
@@ -442,6 +568,14 @@ def _validate_time_and_output(scene, path):
             raise SceneError(path, "profiles.x_end_m", f"must be > profiles.x_start_m (got {pr.x_end_m})")
         pr.vertical_x_m = [float(v) for v in number_list(path, "profiles.vertical_x_m", pr.vertical_x_m,
                                                           len(pr.vertical_x_m))]
+        d = scene.domain
+        for key, values in (("x_start_m", [pr.x_start_m]), ("x_end_m", [pr.x_end_m]),
+                            ("vertical_x_m", pr.vertical_x_m)):
+            for v in values:
+                if not d.x_min_m <= v <= d.x_max_m:
+                    raise SceneError(path, f"profiles.{key}", f"must lie in the domain's x range [domain.x_min_m, "
+                                                              f"domain.x_max_m] = [{d.x_min_m:g}, {d.x_max_m:g}] "
+                                                              f"(got {v:g})")
     if t.integrator not in INTEGRATOR_NAMES:
         raise SceneError(path, "time.integrator", f"unknown {t.integrator!r}; allowed: {', '.join(INTEGRATOR_NAMES)}")
     if not 0 < t.dt_min_s < t.dt_max_s:
