@@ -1,4 +1,4 @@
-"""Uniform-flow relations and the calibration of the friction wall (METHOD.md sections 6-7).
+"""Uniform-flow relations and the calibration of the friction wall (docs/method.md sections 6-7).
 
 Plain functions of floats (numpy arrays work too), SI units, 2D channels of
 unit width with no side-wall friction, so the hydraulic radius R_h is the

@@ -101,7 +101,7 @@ def test_e31_is_the_layer_mean_stress_balance():
 
 
 def test_e31_recovers_table_only_roughly():
-    """METHOD.md: E31 with Table 1's own H and n recovers C_rough to about 20 %
+    """docs/method.md section 7: E31 with Table 1's own H and n recovers C_rough to about 20 %
     (median); this is why ``mpisph calibrate`` iterates."""
     err = [cal.c_rough_for_n(r["manning_n"], r["depth_m"], S0, 0.1, 0.01) / r["c_rough"] - 1 for r in table1()]
     med = np.median(np.abs(err))

@@ -62,7 +62,7 @@ def test_momentum_budget_is_exact(reach):
 def test_friction_impulse_is_e17_of_the_sampled_flow(reach):
     """The budget above holds whatever E17's coefficient is, since the
     friction impulse is the code's own tally.  This check is independent of
-    it: E17 recomputed from each sampled state with METHOD.md's formula
+    it: E17 recomputed from each sampled state with the formula of docs/method.md section 3
     (tests/mpi/uniform_reach.py, e17_force_x), averaged over the samples,
     must equal the tally's mean impulse rate over the run within 3 %.  A
     friction kernel off by 15 % (or doubled) behind the code's back fails."""

@@ -1,4 +1,4 @@
-"""Density filter and hydrostatic re-initialisation by column (METHOD.md section 4).
+"""Density filter and hydrostatic re-initialisation by column (docs/method.md section 4).
 
 Both act on the owned particles at the start of a step, after migration and
 the reordering by cell, every ``period_steps`` steps; cells and columns lie in

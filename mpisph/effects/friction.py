@@ -3,7 +3,7 @@
 A fluid particle with at least one wall particle within r0 receives
 E17: a_f = -(C_rough / r0) |v|^2 v / |v|  (from E16, tau_f = rho C_rough |v|^2).
 
-Choice (METHOD.md leaves it open): the acceleration is applied **once per fluid
+Choice (the paper leaves it open, docs/method.md section 3): the acceleration is applied **once per fluid
 particle**, however many wall particles lie within r0, which keeps E17 a
 stress on the particle's wall-facing area rather than one that grows with the
 wall-particle spacing dxc.  ``walls.friction_count = "pair"`` applies it once

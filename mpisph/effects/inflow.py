@@ -1,4 +1,4 @@
-"""Inflow by particle layers, with a controlled-velocity zone (METHOD.md section 5).
+"""Inflow by particle layers, with a controlled-velocity zone (docs/method.md section 5).
 
 Rows of particles, ``n_layer = round(H_in / dx)`` of them, spaced dx in the
 vertical from one dx above the bed, are injected at the inlet x_in with

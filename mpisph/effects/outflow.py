@@ -1,4 +1,4 @@
-"""Outflow (METHOD.md section 5): particles past the downstream end are dropped.
+"""Outflow (docs/method.md section 5): particles past the downstream end are dropped.
 
 A particle with x >= ``outflow.x_m`` is removed at the next reordering (the
 start of the next step, before migration; with ``time.defer_edits``, of the

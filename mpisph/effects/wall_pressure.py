@@ -8,7 +8,7 @@ particles crowd into a dense row at the bed (docs/log/table1.md, the friction
 band).  This effect adds the term a fluid at the particle's own pressure
 beyond the wall would give (kernels.walls.wall_pressure), so the pressure sum
 near the wall is the interior's; E6 still keeps particles out of the wall.
-METHOD.md's walls have no such term: a scene names ``wall_pressure`` to try it.
+The paper's walls (docs/method.md section 2) have no such term: a scene names ``wall_pressure`` to try it.
 """
 from ..kernels import walls as kwalls
 from .base import TalliedForce

@@ -1,4 +1,4 @@
-"""Per-cell and per-column operations on owned particles (METHOD.md section 4).
+"""Per-cell and per-column operations on owned particles (docs/method.md section 4).
 
 Both kernels assume the owned particles are sorted by cell (``Stepper.reorder``):
 the particles of cell c are ``[cell_start[c], cell_start[c+1])`` in array order,

@@ -1,4 +1,4 @@
-"""Pair loops of the WCSPH equations (METHOD.md section 1).
+"""Pair loops of the WCSPH equations (docs/method.md section 1).
 
 Each loop runs i over a set of owned particles (``particles[:n]``, all of
 them or the interior or boundary part of a stage, see mpisph.step) and j

@@ -6,7 +6,7 @@ divide by r (no 0/0 for coincident particles).
 Kernel ids (used by every pair loop; the branch is the same for all pairs
 and predicts perfectly):
 
-* ``GAUSSIAN`` (METHOD.md section 1, the paper's kernel):
+* ``GAUSSIAN`` (docs/method.md section 1, the paper's kernel):
   W = exp(-(r/h)^2) / (pi h^2), truncated at r = 3h.
 * ``WENDLAND_C2`` (option): W = 7/(4 pi h^2) (1 - q/2)^4 (2q + 1), q = r/h,
   support 2h.

@@ -210,7 +210,7 @@ def refit_lines(k_b):
 
 def paper_reaches():
     """Each Table 1 row of docs/table1.csv as the paper ran it: its H, V = q / H
-    and its own n (from its measured velocity, METHOD.md section 7)."""
+    and its own n (from its measured velocity, docs/method.md section 7)."""
     out = []
     for r in rows("table1.csv"):
         x = reach(f"paper {r['row']}", float(r["c_rough"]), 0.1, float(r["H_paper"]), float(r["V_paper"]))

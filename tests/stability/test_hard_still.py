@@ -117,7 +117,7 @@ def test_splash_reinit_uses_the_lowest_surface(weight):
     steps; 0.6 s: the blob falls (~0.22 s), hits, splashes.
 
     Hard because: the columns under the blob hold two free surfaces; the
-    re-initialisation must use the lowest one (METHOD.md section 4) -- using
+    re-initialisation must use the lowest one (docs/method.md section 4) -- using
     the highest would add rho0 g (0.3 + 0.1) to the pressure under the blob,
     three times the hydrostatic value at mid-depth -- and through the impact
     and splash the surfaces merge, break and re-form.  Asserted, with the
