@@ -1,8 +1,9 @@
 """Command line: ``mpisph run | check | design | calibrate | warmup | --version``.
 
-Launch in parallel with ``mpiexec -n N python -m mpi4py -m mpisph run SCENE``
-(``-m mpi4py`` makes an uncaught error on one rank abort every rank; the
-driver also aborts all ranks itself when one fails).
+Launch in parallel with ``mpisph run --ranks N SCENE`` on one machine, or
+``mpiexec -n N python -m mpi4py -m mpisph run SCENE`` under a cluster's
+launcher (``-m mpi4py`` makes an uncaught error on one rank abort every
+rank; the driver also aborts all ranks itself when one fails).
 
 Exit codes: 0 success (also a run stopped by --stop-after-steps, with a
 checkpoint), 2 bad input (scene, options, output folder, restart folder),
@@ -11,6 +12,7 @@ checkpoint (go on with ``--restart``).
 """
 import argparse
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -38,6 +40,9 @@ def _run_parser(sub):
     r.add_argument("scene", help="scene TOML file (see cases/)")
     r.add_argument("--out", help="run folder (default: the scene's output.folder)")
     r.add_argument("--force", action="store_true", help="replace an existing run folder")
+    r.add_argument("--ranks", type=int, metavar="N",
+                   help="start N MPI ranks on this machine (MPICH's mpiexec, NUMBA_NUM_THREADS = cores / N) "
+                        "and say what was started; under mpiexec or a queue system leave it out")
     r.add_argument("--restart", metavar="RUN_DIR",
                    help="continue the run in RUN_DIR from its newest valid checkpoint (any rank count); "
                         "the scene may change only time.end_s, [output] and [checkpoint]")
@@ -51,13 +56,17 @@ def _run_parser(sub):
 
 
 def _design_parser(sub):
-    ap = sub.add_parser("design", help="SPH settings (dx, alpha, C_rough) and cost for a channel's q, n and slope")
+    ap = sub.add_parser("design", help="SPH settings (dx, kernel, the bed's n) and cost for a channel's q, n and "
+                                       "slope, and a ready scene")
     ap.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
     ap.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
     ap.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
-    ap.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01; with --dx, "
-                   "omitted means: the alpha of E30)")
-    ap.add_argument("--dx", type=float, help="particle size (m) (default: the dx of E30 at alpha)")
+    ap.add_argument("--tolerance", type=float, default=2.0, metavar="PCT",
+                   help="the error in n (and depth) you accept, in per cent: design picks the cheapest dx and "
+                        "kernel the fed-channel ladder measured within it (default 2)")
+    ap.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01, where the fed "
+                   "channels were validated)")
+    ap.add_argument("--dx", type=float, help="particle size (m) (default: from the ladder for --tolerance)")
     ap.add_argument("--lengths", type=float, nargs="+", default=[400.0, 1500.0], metavar="L",
                    help="channel lengths to cost (m)")
     ap.add_argument("--write-scene", metavar="FILE", help="also write a ready scene file")
@@ -67,9 +76,9 @@ def _design_parser(sub):
     ap.add_argument("--model", choices=("manning", "paper"), default="manning",
                    help="the bed of the written scene: the Manning bed at the target's n (default; "
                         "mpisph.effects.manning), or the paper's E17 friction wall at the printed C_rough")
-    ap.add_argument("--inflow-depth-ratio", type=float, default=1.0, metavar="R",
-                   help="a channel scene is fed at R times the normal depth (default 1; 0.8-0.85 lets the "
-                        "channel find its own depth)")
+    ap.add_argument("--inflow-depth-ratio", type=float, default=0.82, metavar="R",
+                   help="a channel scene is fed at R times the normal depth (default 0.82, as the fed channels "
+                        "were: the channel finds its own depth)")
     ap.add_argument("--scene-end", type=float, metavar="S", help="simulated time of the written scene (s)")
     ap.add_argument("--inflow-profile", metavar="REACH_RUN",
                    help="feed a channel scene with the velocity profile of this periodic reach's run "
@@ -77,23 +86,15 @@ def _design_parser(sub):
     ap.add_argument("--reinit-every", type=float, default=0.0, metavar="S",
                    help="add the hydrostatic re-initialisation (literal surface) every S seconds of simulated "
                         "time to the written scene (default 0: none; docs/log/channels.md measured 2 s)")
-    ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"), default="gaussian",
-                   help="smoothing kernel of the written scene (default gaussian, the paper's)")
+    ap.add_argument("--kernel", choices=("gaussian", "wendland_c2"),
+                   help="smoothing kernel (default: the ladder's choice; with --dx, gaussian, the paper's)")
     ap.add_argument("--h-over-dx", type=float, metavar="R",
-                   help="smoothing length h / dx of the written scene (default mpisph.design.H_OVER_DX)")
+                   help="smoothing length h / dx (default: the ladder rung's; 1.5 Gaussian, 2 Wendland C2)")
+    ap.add_argument("--verbose", action="store_true",
+                   help="also print the calibration chain with its equation numbers (docs/method.md)")
     ap.add_argument("--outflow-buffer", type=float, metavar="M",
                    help="length of a channel scene's outlet buffer (m; effects.outflow; 0: none; default: "
                         "mpisph.design.OUTFLOW_BUFFER_SUPPORTS kernel supports)")
-
-
-def _outflow_buffer(args, d):
-    """The outlet buffer of a designed channel (m): --outflow-buffer, or by
-    default des.OUTFLOW_BUFFER_SUPPORTS kernel supports (3 h each)."""
-    from . import design as des
-    from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
-    if args.outflow_buffer is not None:
-        return args.outflow_buffer
-    return des.OUTFLOW_BUFFER_SUPPORTS * SUPPORT_OVER_H[KERNELS["gaussian"]] * des.H_OVER_DX * d["dx"]
 
 
 def _calibrate_parser(sub):
@@ -139,7 +140,27 @@ def main(argv=None):
         return _fail(str(exc))
     if args.cmd == "check":
         return check(scene)
+    if args.ranks is not None:
+        return start_ranks(args.ranks, argv)
     return run(scene, args)
+
+
+def start_ranks(ranks, argv):
+    """``mpisph run --ranks N``: this command again, without ``--ranks``, under
+    MPICH's launcher (:func:`mpisph.launch.launch_command`)."""
+    from .launch import in_mpi_job, launch_command, without_ranks
+    if ranks < 1:
+        return _fail(f"--ranks must be >= 1 (got {ranks})")
+    if in_mpi_job():
+        return _fail("--ranks starts its own MPI job: under mpiexec (or a queue system's launcher) leave it out")
+    cmd, env = launch_command(ranks, without_ranks(sys.argv[1:] if argv is None else [str(a) for a in argv]))
+    exe = shutil.which(cmd[0])
+    if exe is None:
+        return _fail(f"no MPI launcher found ({cmd[0]}): run `bash .ci/setup`, which installs MPICH and writes "
+                     f".venv/bin/mpiexec", 1)
+    sys.stderr.write(f"[mpisph] starting: NUMBA_NUM_THREADS={env['NUMBA_NUM_THREADS']} {' '.join(cmd)}\n")
+    sys.stderr.flush()
+    os.execve(exe, cmd, env)
 
 
 def _duration(seconds):
@@ -172,59 +193,13 @@ def check(scene):
 
 
 def design(args):
-    from . import calibration as cal
     from . import design as des
-    for name in ("discharge", "manning", "slope"):
-        v = getattr(args, name)
-        if not v > 0:
-            return _fail(f"--{name} must be > 0 (got {v})")
-    if args.dx is not None and not args.dx > 0:
-        return _fail(f"--dx must be > 0 (got {args.dx})")
-    if args.alpha is not None and not args.alpha >= 0:
-        return _fail(f"--alpha must be >= 0 (got {args.alpha})")
-    if not 0.2 <= args.inflow_depth_ratio <= 5:
-        return _fail(f"--inflow-depth-ratio must lie in [0.2, 5] (got {args.inflow_depth_ratio})")
-    if args.scene_end is not None and not args.scene_end > 0:
-        return _fail(f"--scene-end must be > 0 (got {args.scene_end})")
-    if not args.reinit_every >= 0:
-        return _fail(f"--reinit-every must be >= 0 (got {args.reinit_every})")
-    if args.outflow_buffer is not None and not args.outflow_buffer >= 0:
-        return _fail(f"--outflow-buffer must be >= 0 (got {args.outflow_buffer})")
-    d = cal.design(args.discharge, args.manning, args.slope, alpha=args.alpha, dx=args.dx)
-    if args.dx is None:
-        # E30's dx to 3 significant figures, and everything recomputed with it
-        dx = float(f"{d['dx']:.3g}")
-        d = cal.design(args.discharge, args.manning, args.slope, alpha=d["alpha"], dx=dx)
-    if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]):
-        return _fail(f"neither the band balance nor E31 gives a positive C_rough for q = {args.discharge}, "
-                     f"n = {args.manning}, S0 = {args.slope} at dx = {d['dx']:.3g} m")
-    print(des.report(d, args.lengths, args.model))
-    if args.write_scene:
-        speeds = None
-        if args.inflow_profile:
-            from .channel import ProfileError, layer_profile, row_speeds
-            try:
-                z, u = layer_profile(Path(args.inflow_profile) / "snapshots.h5")
-            except ProfileError as exc:
-                return _fail(f"--inflow-profile: {exc}")
-            speeds = row_speeds(z, u, max(1, round(args.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
-        text = des.scene_text(d, args.scene_kind, args.scene_length, end_s=args.scene_end, bed_model=args.model,
-                              inflow_ratio=args.inflow_depth_ratio, row_speeds=speeds,
-                              outflow_buffer_m=_outflow_buffer(args, d), reinit_every_s=args.reinit_every,
-                              kernel=args.kernel, h_over_dx=args.h_over_dx or des.H_OVER_DX)
-        path = Path(args.write_scene)
-        try:
-            load_check = path.with_suffix(path.suffix + ".tmp")
-            load_check.write_text(text)
-            load(load_check)                      # the written scene must itself be valid
-            load_check.replace(path)
-        except OSError as exc:
-            return _fail(f"cannot write {path}: {exc.strerror}")
-        except SceneError as exc:
-            load_check.unlink(missing_ok=True)
-            return _fail(f"the designed scene is not valid ({exc}); this is a bug", 1)
-        print(f"scene written  {path}")
-    return 0
+    try:
+        return des.command(args)
+    except des.DesignError as exc:
+        return _fail(str(exc))
+    except RuntimeError as exc:
+        return _fail(str(exc), 1)
 
 
 def calibrate(args):
@@ -263,11 +238,34 @@ def run(scene, args):
     from decomposition.comm import abort_on_error, world
 
     comm = world()
+    abort_on_error(ensure_warm, comm, comm=comm)
     err = _run_options_error(args)
     folder, ck_path = (None, None) if err else _run_folder(comm, scene, args)
     if err or folder is None:
         return (_fail(err) if err else 2) if comm.rank == 0 else 2
     return abort_on_error(lambda: _run_in(comm, scene, args, folder, ck_path), comm=comm)
+
+
+def ensure_warm(comm):
+    """Every rank loads the kernels from numba's cache, none compiles them:
+    when the cache folder of these sources has not been warmed
+    (:func:`mpisph.jit.is_warm`), rank 0 runs ``mpisph warmup`` in a
+    subprocess while the others wait.  A kernel compiled in a process gives
+    other last bits than the same kernel loaded from the cache, so a run
+    whose ranks mixed the two would not repeat bitwise (docs/log/testing.md)."""
+    import subprocess
+    from .jit import NOJIT, is_warm
+    if NOJIT:
+        return
+    if comm.rank == 0 and not is_warm():
+        sys.stderr.write("[mpisph] compiling the numba kernels into the cache first (mpisph warmup; once "
+                         "for these sources)\n")
+        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        for k in [k for k in env if k.startswith(("PMI_", "PMIX_", "OMPI_", "HYDRA_", "MPIR_"))]:
+            del env[k]                                  # a plain process, not a rank of this job
+        subprocess.run([sys.executable, "-m", "mpisph", "warmup"], env=env, check=True,
+                       stdout=subprocess.DEVNULL)
+    comm.Barrier()
 
 
 def _run_options_error(args):
@@ -408,9 +406,13 @@ def warmup():
     t0 = time.perf_counter()
     paper = [e for e in EFFECTS if e != "manning_friction"]         # one bed model at a time
     manning = [e for e in EFFECTS if e != "friction"]
-    combos = [(kernel, effects, pair_float) for kernel in ("gaussian", "wendland_c2")
+    combos = [(kernel, effects, pair_float, "rk3") for kernel in ("gaussian", "wendland_c2")
               for effects in (paper, manning) for pair_float in ("float64", "float32")]
-    for kernel, effects, pair_float in combos:
+    # the pair loops a scene without the fused pressure + viscosity loop runs, and the other integrator
+    unfused = [e for e in paper if e != "artificial_viscosity"]
+    combos += [(kernel, unfused, "float64", "rk3") for kernel in ("gaussian", "wendland_c2")]
+    combos += [("gaussian", manning, "float64", "symplectic"), ("gaussian", manning, "float32", "symplectic")]
+    for kernel, effects, pair_float, integrator in combos:
         scene = from_dict({
             "effects": effects,
             "domain": {"x_min_m": -0.1, "x_max_m": 1.1, "y_min_m": -0.1, "y_max_m": 1.0},
@@ -418,7 +420,7 @@ def warmup():
             "physics": {"max_speed_m_s": 2.5},          # the default inflow (q = 1 through 0.5 m) runs at 2 m/s
             "walls": {"segments": [[0.0, 0.0, 1.0, 0.0]], "dxc_m": 0.04, "manning_n": 0.02},
             "fluid": [{"x_min_m": 0.0, "x_max_m": 1.0, "y_min_m": 0.05, "y_max_m": 0.45, "vx_m_s": 1.0}],
-            "time": {"end_s": 0.001},
+            "time": {"end_s": 0.001, "integrator": integrator},
         }, "<warmup>")
         comm = world()
         sim = Simulation(scene, SlabDecomposition.factory(comm), None, log=None)
@@ -427,5 +429,7 @@ def warmup():
     from .kernels.sample import kernel_sums           # probes and gauges (outputs: not in the run above)
     z = np.zeros(1)
     kernel_sums(z, z, z, z, z, np.zeros((3, 1)), 1.0, 0, 3.0, np.zeros((1, 4)))
+    from .jit import mark_warm
+    mark_warm()
     print(f"[mpisph] numba kernels compiled and cached in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -1,14 +1,21 @@
 """``mpisph design``: from a channel's discharge, slope and Manning n to the SPH
-settings that should reproduce it, their cost, and a ready scene file.
+settings that reproduce it, their cost, and a ready scene file.
+
+:func:`command` is the whole command (``mpisph.cli`` only parses): it picks
+dx and the kernel from the fed-channel ladder (:data:`LADDER`) for the
+tolerance asked for (:func:`choose`), prints the plain summary
+(:func:`summary`; ``--verbose`` adds :func:`report`, the calibration chain
+with its equation numbers, docs/method.md) and writes the scene.
 
 Cost: the channel scene that ``--write-scene --scene-kind channel`` would
-write for a length L (inflow at the normal depth, run until outflow equals
-inflow, taken as two residence times 2 L / V; c_s = 10 V_max, V_max = 1.3 V),
-priced by :func:`mpisph.cost.estimate`, the model ``mpisph check`` prints:
-the two give the same figures for the same scene.
+write for a length L (fed at the inflow depth ratio, run for two residence
+times 2 L / V; c_s = 10 V_max, V_max = 1.3 V), priced by
+:func:`mpisph.cost.estimate`, the model ``mpisph check`` prints: the two give
+the same figures for the same scene.
 """
 import math
 import tomllib
+from typing import NamedTuple
 
 from . import calibration as cal
 from .cost import SPEEDUP_2RANKS, estimate
@@ -16,10 +23,10 @@ from .cost import SPEEDUP_2RANKS, estimate
 # Ranges the paper calibrated (Table 1 and Table 2 of the source paper; cases/reference)
 CALIBRATED = {"q": (1.0, 120.0), "d_a": (0.016, 0.28), "c_rough": (0.0005, 0.008), "alpha": (0.0, 0.03)}
 SIMILARITY_OK = (0.7, 1.4)          # E30: how far from 1 before we warn
-KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (METHOD.md section 7)
+KS_RELIABLE = (1e-4, 0.1)           # m; E12/E31 fail badly outside (docs/method.md section 7)
 
 # h/dx, the one model parameter the simulated Manning n is most sensitive to
-# (METHOD.md section 9): settled once against Table 1 (docs/log/table1.md), where
+# (docs/method.md section 9): settled once against Table 1 (docs/log/table1.md), where
 # h = 1.2 dx gave n 11-17 % low on every row and h = 1.5 dx brings the rows to
 # the paper's n
 H_OVER_DX = 1.5
@@ -47,11 +54,14 @@ CHANNEL_COST_RATIO = ("fed channels on 2 ranks alone took 0.8 (D_a 0.2) to 1.1-1
                       "times this, in float64")
 
 
-def cost(d, length_m):
+def cost(d, length_m, st=None, inflow_ratio=1.0):
     """Particles, simulated time, dt, steps and hours (1 core, 2 ranks) of the
-    designed channel of length L: :func:`mpisph.cost.estimate` of its scene."""
+    designed channel of length L (with the kernel and h/dx of the settings
+    ``st`` of :func:`plan`, if given): :func:`mpisph.cost.estimate` of its scene."""
     from .scene import from_dict
-    scene = from_dict(tomllib.loads(scene_body(d, "channel", length_m)[0]), "<mpisph design>")
+    model = dict(kernel=st["kernel"], h_over_dx=st["h_over_dx"]) if st else {}
+    scene = from_dict(tomllib.loads(scene_body(d, "channel", length_m, inflow_ratio=inflow_ratio, **model)[0]),
+                      "<mpisph design>")
     e = estimate(scene)
     return dict(length=length_m, particles=e["n_fluid"], t_end=scene.time.end_s, dt=e["dt"], steps=e["steps"],
                 hours=e["est_seconds_1core"] / 3600.0, hours_2ranks=e["est_seconds_2ranks"] / 3600.0, c_s=e["c_s"])
@@ -109,14 +119,16 @@ def _c_rough_warnings(d):
     return out
 
 
-def report(d, lengths=(400.0, 1500.0), model="manning"):
-    """What ``mpisph design`` prints; ``model`` is the bed of the scene it writes."""
+def report(d, lengths=(400.0, 1500.0), model="manning", st=None):
+    """What ``mpisph design --verbose`` adds: the calibration chain with its
+    equation numbers (docs/method.md); ``model`` is the bed of the scene it
+    writes, ``st`` the kernel settings of :func:`plan`."""
     lines = [
         f"channel        q = {d['q']:g} m^2/s, Manning n = {d['n']:g}, S0 = {d['slope']:g}",
         f"normal flow    H = {d['depth']:.4g} m, V = {d['velocity']:.4g} m/s, Froude {d['froude']:.3g}, "
         f"v* = {d['u_star']:.4g} m/s (E8, E10)",
         f"particles      dx = {d['dx']:.4g} m, D_a = dx/H = {d['d_a']:.4g} (E13), alpha = {d['alpha']:.4g}, "
-        f"h = {H_OVER_DX} dx",
+        f"h = {st['h_over_dx'] if st else H_OVER_DX:g} dx",
         f"similarity     C_alpha D_a / kappa = {d['similarity']:.3g} (E30; C_alpha = {cal.c_alpha(d['alpha']):.4g}, E29)",
         f"log law        k_s = {d['ks']:.3g} m (E12), a = {d['a']:.4g} m/s (E28), b = {d['b']:.4g} m/s (E23)",
         f"Manning bed    n_in = {d['manning_in']:.4g} (the target's n; mpisph.effects.manning: tau_b = rho g n^2 "
@@ -133,10 +145,10 @@ def report(d, lengths=(400.0, 1500.0), model="manning"):
         "run so far settled 8-16 % smoother in n on three rows, and one row needed 2.1-2.6 x C_rough "
         "in a channel (docs/log/developing_channel.md)",
     ]
-    c0 = cost(d, lengths[0])
+    c0 = cost(d, lengths[0], st)
     lines.append(f"sound speed    c_s = {c0['c_s']:.4g} m/s (10 x 1.3 V), dt = {c0['dt']:.3e} s (Courant {CFL})")
     for length in lengths:
-        c = cost(d, length)
+        c = cost(d, length, st)
         lines.append(f"cost {length:6.0f} m  {c['particles']:.3g} particles, {c['t_end']:.0f} s simulated "
                      f"(2 L/V), {c['steps']:.3g} steps: about {c['hours']:.3g} h on 1 core, "
                      f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same; "
@@ -174,7 +186,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 
     For experiments on the model (scripts/paper/table1.py): ``extra_effects`` are
     appended to the effects (e.g. the density filter and the hydrostatic
-    re-initialisation, METHOD.md section 4), ``sound_speed_factor`` sets
+    re-initialisation, docs/method.md section 4), ``sound_speed_factor`` sets
     c_s = factor x max_speed (max_speed = SPEED_MARGIN x V), ``friction_count``
     is walls.friction_count (E17 once per particle, or once per wall pair),
     ``kernel`` is particles.kernel; ``bed_model`` "paper" is E17 with the
@@ -210,7 +222,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         f'description = "designed for q = {d["q"]:g}, n = {d["n"]:g}, S0 = {d["slope"]:g}"',
         "effects = [" + ", ".join(f'"{e}"' for e in effects) + "]",
         "",
-        *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning),
+        *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning,
+                       top_m=max(2.5, inflow_ratio + 1.0) * d["depth"] + 1.0),
         *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m)),
         *_record_lines(name, periodic, length_m, end_s),
     ]
@@ -221,14 +234,15 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     return "\n".join(body), info
 
 
-def _medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning):
-    """[domain], [particles], [physics] and [walls] of a designed scene."""
+def _medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning,
+                  top_m):
+    """[domain] (its top at ``top_m``), [particles], [physics] and [walls] of a designed scene."""
     dx, depth = d["dx"], d["depth"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
     return [
         "[domain]",
-        f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {2.5 * depth + 1.0:.4g}",
+        f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {top_m:.4g}",
         f"periodic_x = {'true' if periodic else 'false'}",
         "",
         "[particles]", f"dx_m = {dx:.6g}", f"h_over_dx = {h_over_dx:g}", f'pair_float = "{PAIR_FLOAT}"',
@@ -269,3 +283,224 @@ def _record_lines(name, periodic, length_m, end_s):
             "[time]", f"end_s = {end_s:.4g}", f"cfl = {CFL:g}", "",
             *([] if periodic else ["[checkpoint]", f"interval_s = {end_s / 8:.4g}", ""]),
             "[output]", f'folder = "runs/{name}"', f"snapshot_interval_s = {end_s / 4:.4g}", ""]
+
+
+# --- the choice of dx and kernel from the fed-channel ladder ----------------------------------------------
+
+class Rung(NamedTuple):
+    """One measured fed channel of the ladder: its settings, its n and depth
+    against the target (per cent, 40 s means over 100-370 m) and its wall time
+    on 2 ranks (h)."""
+    name: str
+    kernel: str
+    h_over_dx: float
+    d_a: float
+    n_err_pct: float
+    depth_err_pct: float
+    wall_h: float
+
+
+# The ladder (docs/channel_accuracy_cost.csv, read by scripts/bench/channel_ladder.py; docs/log/accuracy_cost.md
+# "Fed channels"): 400 m channels fed at 0.82 H, q 7.26, n 0.026, S0 0.01, Courant 0.3, float32; M4L is the
+# D_a 0.068 channel of docs/log/channels.md (float64, its reach's inflow profile). tests/test_design.py holds
+# this table to the CSV.
+LADDER = (
+    Rung("M4L", "gaussian", 1.5, 0.068, -2.01, -1.34, 5.58),
+)
+DEFAULT_TOLERANCE_PCT = 2.0
+VALIDATED_ALPHA = 0.01              # the alpha every fed channel ran at
+DEFAULT_H_OVER_DX = {"gaussian": H_OVER_DX, "wendland_c2": 2.0}   # Wendland's h = 2 dx: the Gaussian's moment
+WIDTH = 100                         # the plain summary's line length
+
+
+def measured_range():
+    """(smallest, largest) D_a of the ladder."""
+    return min(r.d_a for r in LADDER), max(r.d_a for r in LADDER)
+
+
+def choose(tolerance_pct, kernel=None):
+    """(rung, met): the cheapest rung (by its wall time) whose n and depth are
+    both within ``tolerance_pct`` of the target, of ``kernel`` if given; when
+    none is, the most accurate one and ``met`` False."""
+    pool = [r for r in LADDER if kernel in (None, r.kernel)] or list(LADDER)
+    err = lambda r: max(abs(r.n_err_pct), abs(r.depth_err_pct))           # noqa: E731
+    ok = [r for r in pool if err(r) <= tolerance_pct]
+    if ok:
+        return min(ok, key=lambda r: r.wall_h), True
+    return min(pool, key=err), False
+
+
+def nearest(d_a, kernel):
+    """The rung nearest to ``d_a`` (in log D_a) of ``kernel`` (any kernel when it has none)."""
+    pool = [r for r in LADDER if r.kernel == kernel] or list(LADDER)
+    return min(pool, key=lambda r: abs(math.log(r.d_a / d_a)))
+
+
+def plan(q, n, slope, tolerance_pct=DEFAULT_TOLERANCE_PCT, dx=None, alpha=None, kernel=None, h_over_dx=None):
+    """The design and how it was chosen: (d, settings), settings holding the
+    kernel, h/dx, the rung that backs them and whether it meets the tolerance."""
+    alpha = VALIDATED_ALPHA if alpha is None else alpha
+    depth = float(cal.normal_depth(q, n, slope))
+    if dx is None:
+        rung, met = choose(tolerance_pct, kernel)
+        kernel = rung.kernel
+        h_over_dx = h_over_dx or rung.h_over_dx
+        dx = float(f"{rung.d_a * depth:.3g}")
+    else:
+        kernel = kernel or "gaussian"
+        rung, met = nearest(dx / depth, kernel), None
+    h_over_dx = h_over_dx or DEFAULT_H_OVER_DX[kernel]
+    d = cal.design(q, n, slope, alpha=alpha, dx=dx)
+    return d, dict(kernel=kernel, h_over_dx=h_over_dx, rung=rung, met=met, tolerance=tolerance_pct)
+
+
+def regime(froude):
+    if froude < 1.0:
+        return "subcritical (its depth is set from downstream)"
+    if froude < 1.5:
+        return "supercritical (set from upstream)"
+    return "supercritical, above the roll-wave limit Fr 1.5 (long depth waves grow)"
+
+
+def _line(label, text):
+    """One summary entry, wrapped to WIDTH with its continuation indented."""
+    import textwrap
+    return "\n".join(textwrap.wrap(text, WIDTH, initial_indent=f"{label:<13}", subsequent_indent=" " * 13))
+
+
+def plain_warnings(d, st, model):
+    """One line each, with its fix."""
+    out = []
+    lo, hi = measured_range()
+    if not lo * 0.95 <= d["d_a"] <= hi * 1.05:
+        out.append(f"D_a {d['d_a']:.3g} lies outside the measured {lo:g}-{hi:g}: n may be off by more than "
+                   f"the ladder's; choose dx in {lo * d['depth']:.3g}-{hi * d['depth']:.3g} m")
+    if st["met"] is False:
+        out.append(f"no measured rung is within {st['tolerance']:g} %: the closest is {st['rung'].name}; "
+                   f"loosen --tolerance or read n in your channel")
+    if d["alpha"] != VALIDATED_ALPHA:
+        out.append(f"alpha {d['alpha']:g}: the fed channels were validated at alpha {VALIDATED_ALPHA:g} only; "
+                   f"omit --alpha")
+    if d["froude"] < 1.0:
+        out.append("subcritical: the outlet is a free overfall, so the water draws down towards critical "
+                   "depth near it; read n well upstream")
+    elif d["froude"] >= 1.5:
+        out.append("roll waves are physical here: read n and depth as 40 s means over 200 m or more "
+                   "(scripts/channel_windows.py)")
+    if model == "paper":
+        out += warnings(d, model)
+    return out
+
+
+def summary(d, st, lengths, model, scene_hours=None):
+    """The plain summary: about ten lines of at most WIDTH characters."""
+    yc = (d["q"] ** 2 / 9.81) ** (1 / 3)
+    rung = st["rung"]
+    backing = (f"ladder rung {rung.name} (n {rung.n_err_pct:+.1f} %, depth {rung.depth_err_pct:+.1f} % in a "
+               f"400 m fed channel)")
+    how = (f"chosen for --tolerance {st['tolerance']:g} % of n: {backing}" if st["met"] is not None
+           else f"given; nearest measured: {backing}")
+    kernel = {"gaussian": "Gaussian", "wendland_c2": "Wendland C2"}[st["kernel"]]
+    c0 = cost(d, lengths[0], st)
+    bed = f"Manning bed n {d['manning_in']:.4g}" if model == "manning" else \
+        f"the paper's wall C_rough {d['c_rough']:.4g}"
+    lines = [
+        _line("channel", f"q {d['q']:g} m^2/s, Manning n {d['n']:g}, bed slope {d['slope']:g}"),
+        _line("flow", f"normal depth {d['depth']:.3f} m, velocity {d['velocity']:.3f} m/s, Froude "
+                      f"{d['froude']:.2f}; critical depth {yc:.3f} m: {regime(d['froude'])}"),
+        _line("resolution", f"dx {d['dx']:.3g} m, {d['depth'] / d['dx']:.1f} particles across the depth "
+                            f"(D_a {d['d_a']:.3g}); {how}"),
+        _line("model", f"{bed}, {kernel} kernel h = {st['h_over_dx']:g} dx, alpha {d['alpha']:g}, "
+                       f"sound speed {c0['c_s']:.3g} m/s"),
+    ]
+    costs = ", ".join(f"{c['length']:g} m {_hours(c['hours_2ranks'])}" for c in (cost(d, L, st) for L in lengths))
+    scene = f"the scene written {_hours(scene_hours)}; " if scene_hours is not None else ""
+    lines.append(_line("cost", f"{scene}fed channels {costs} (2 ranks, 2 L/V simulated, mpisph check)"))
+    w = plain_warnings(d, st, model)
+    lines += [_line("warning", x) for x in w] or [_line("warnings", "none")]
+    return "\n".join(lines)
+
+
+def _hours(h):
+    return f"{h * 60:.0f} min" if h < 2 else f"{h:.1f} h"
+
+
+# --- the command ----------------------------------------------------------------------------------------
+
+class DesignError(Exception):
+    """Bad input to ``mpisph design``: its message names the option (exit 2)."""
+
+
+def _check_args(a):
+    for name in ("discharge", "manning", "slope", "tolerance"):
+        if not getattr(a, name) > 0:
+            raise DesignError(f"--{name} must be > 0 (got {getattr(a, name)})")
+    for name, v in (("dx", a.dx), ("scene-end", a.scene_end), ("h-over-dx", a.h_over_dx)):
+        if v is not None and not v > 0:
+            raise DesignError(f"--{name} must be > 0 (got {v})")
+    for name, v in (("alpha", a.alpha), ("reinit-every", a.reinit_every), ("outflow-buffer", a.outflow_buffer)):
+        if v is not None and not v >= 0:
+            raise DesignError(f"--{name} must be >= 0 (got {v})")
+    if not 0.2 <= a.inflow_depth_ratio <= 5:
+        raise DesignError(f"--inflow-depth-ratio must lie in [0.2, 5] (got {a.inflow_depth_ratio})")
+
+
+def outflow_buffer(a, d, st):
+    """The outlet buffer of a designed channel (m): --outflow-buffer, or by
+    default OUTFLOW_BUFFER_SUPPORTS kernel supports of the scene's kernel."""
+    from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
+    if a.outflow_buffer is not None:
+        return a.outflow_buffer
+    return OUTFLOW_BUFFER_SUPPORTS * SUPPORT_OVER_H[KERNELS[st["kernel"]]] * st["h_over_dx"] * d["dx"]
+
+
+def _row_speeds(a, d):
+    """The inflow's row speeds from --inflow-profile (None without it)."""
+    if not a.inflow_profile:
+        return None
+    from pathlib import Path
+    from .channel import ProfileError, layer_profile, row_speeds
+    try:
+        z, u = layer_profile(Path(a.inflow_profile) / "snapshots.h5")
+    except ProfileError as exc:
+        raise DesignError(f"--inflow-profile: {exc}") from None
+    return row_speeds(z, u, max(1, round(a.inflow_depth_ratio * d["depth"] / d["dx"])), d["dx"])
+
+
+def write_scene(a, d, st):
+    """Write the designed scene to --write-scene (valid, or nothing written); its 2-rank hours."""
+    from pathlib import Path
+    from .scene import SceneError, from_dict, load
+    text = scene_text(d, a.scene_kind, a.scene_length, end_s=a.scene_end, bed_model=a.model,
+                      inflow_ratio=a.inflow_depth_ratio, row_speeds=_row_speeds(a, d),
+                      outflow_buffer_m=outflow_buffer(a, d, st), reinit_every_s=a.reinit_every,
+                      kernel=st["kernel"], h_over_dx=st["h_over_dx"])
+    path = Path(a.write_scene)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    try:
+        tmp.write_text(text)
+        load(tmp)                                   # the written scene must itself be valid
+        tmp.replace(path)
+    except OSError as exc:
+        raise DesignError(f"cannot write {path}: {exc.strerror}") from None
+    except SceneError as exc:
+        tmp.unlink(missing_ok=True)
+        raise RuntimeError(f"the designed scene is not valid ({exc}); this is a bug") from None
+    return estimate(from_dict(tomllib.loads(text), str(path)))["est_seconds_2ranks"] / 3600.0
+
+
+def command(a):
+    """``mpisph design``: check the options, plan, print, write the scene."""
+    _check_args(a)
+    d, st = plan(a.discharge, a.manning, a.slope, a.tolerance, a.dx, a.alpha, a.kernel, a.h_over_dx)
+    if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]) and a.model == "paper":
+        raise DesignError(f"neither the band balance nor E31 gives a positive C_rough for q = {a.discharge}, "
+                          f"n = {a.manning}, S0 = {a.slope} at dx = {d['dx']:.3g} m")
+    hours = write_scene(a, d, st) if a.write_scene else None
+    print(summary(d, st, a.lengths, a.model, hours))
+    if a.verbose:
+        print("\n" + report(d, a.lengths, a.model, st))
+    if a.write_scene:
+        print(_line("scene", f"{a.write_scene} (mpisph check {a.write_scene}; then mpisph run --ranks 2 "
+                             f"{a.write_scene})"))
+    return 0

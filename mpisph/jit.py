@@ -34,17 +34,23 @@ NOJIT = os.environ.get("MPISPH_NOJIT", "0") not in ("", "0")
 SIMD = os.environ.get("MPISPH_SIMD", "1") not in ("", "0")
 
 
+def source_hash():
+    """16 hex digits of a hash of every ``.py`` file of the package and of ``MPISPH_SIMD``."""
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha256(f"simd={SIMD}".encode())
+    for path in sorted(package.rglob("*.py")):
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def cache_dir():
     """``numba-<hash>`` inside ``NUMBA_CACHE_DIR``, or inside mpisph's own
     ``__pycache__`` when that is not set; the hash is of every ``.py`` file of
     the package and of ``MPISPH_SIMD``.  In the default place the folders of
     other hashes (older sources) are removed."""
     package = Path(__file__).resolve().parent
-    digest = hashlib.sha256(f"simd={SIMD}".encode())
-    for path in sorted(package.rglob("*.py")):
-        digest.update(str(path.relative_to(package)).encode())
-        digest.update(path.read_bytes())
-    name = f"numba-{digest.hexdigest()[:16]}"
+    name = f"numba-{source_hash()}"
     user = os.environ.get("NUMBA_CACHE_DIR", "")
     if user:
         return Path(user) / name
@@ -58,6 +64,19 @@ def cache_dir():
 
 if not NOJIT:
     numba.config.CACHE_DIR = str(cache_dir())
+
+WARM_MARK = "warm"          # written into the cache folder by ``mpisph warmup`` once it has compiled every kernel
+
+
+def is_warm():
+    """Whether ``mpisph warmup`` has filled the cache folder of these sources."""
+    return NOJIT or (Path(numba.config.CACHE_DIR) / WARM_MARK).is_file()
+
+
+def mark_warm():
+    path = Path(numba.config.CACHE_DIR)
+    path.mkdir(parents=True, exist_ok=True)
+    (path / WARM_MARK).write_text("every kernel of mpisph warmup is in this folder\n")
 
 
 def _identity(func):

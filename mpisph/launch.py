@@ -31,3 +31,37 @@ def warn_crowding(comm):
                          f"with {cores} core(s): they take turns on the cores and the run slows down; "
                          f"set NUMBA_NUM_THREADS so that ranks x threads <= {cores}\n")
         sys.stderr.flush()
+
+
+def in_mpi_job():
+    """Whether this process was started by an MPI launcher (MPICH's or OpenMPI's)."""
+    import os
+    return any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK"))
+
+
+def launch_command(ranks, argv, cores=None):
+    """(command, environment) that runs ``mpisph`` with ``argv`` on ``ranks``
+    MPI ranks of this machine: MPICH's launcher (:func:`mpiexec`), this Python,
+    ``-m mpi4py`` (an exception on one rank stops all) and, unless set,
+    NUMBA_NUM_THREADS = cores // ranks (at least 1), UCX_TLS and HYDRA_LAUNCHER
+    as the tests use them (docs/platform.md)."""
+    import os
+    cores = cores or len(os.sched_getaffinity(0))
+    env = dict(os.environ)
+    env.setdefault("NUMBA_NUM_THREADS", str(max(1, cores // ranks)))
+    env.setdefault("UCX_TLS", "tcp,sm,self")
+    env.setdefault("HYDRA_LAUNCHER", "fork")
+    return [mpiexec(), "-n", str(ranks), sys.executable, "-m", "mpi4py", "-m", "mpisph", *argv], env
+
+
+def without_ranks(argv):
+    """``argv`` with its ``--ranks N`` (or ``--ranks=N``) taken out."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--ranks":
+            skip = True
+        elif not a.startswith("--ranks="):
+            out.append(a)
+    return out

@@ -48,15 +48,43 @@ def pytest_sessionstart(session):
     runs a bitwise test compares must all load them."""
     if os.environ.get("MPISPH_NOJIT", "0") not in ("", "0"):
         return
+    _warm()
+
+
+_SOURCES = {}           # the hash of mpisph's sources the cache was warmed for (mpisph.jit.source_hash)
+_MOVED = []             # tests before which the sources had changed
+
+
+def _warm():
+    from mpisph.jit import source_hash
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     subprocess.run([PY, "-m", "mpisph", "warmup"], cwd=ROOT, env=env, check=True, timeout=1800,
                    capture_output=True)
+    _SOURCES["hash"] = source_hash()
+
+
+@pytest.fixture(autouse=True)
+def _sources_unchanged(request):
+    """An edit of mpisph during the suite moves the cache folder (mpisph.jit):
+    the next run would compile what the last one loaded.  Noticed before each
+    test: the new folder is warmed first (so the runs a test compares load),
+    and the end of the run names the tests it happened before."""
+    if "hash" in _SOURCES:
+        from mpisph.jit import source_hash
+        if source_hash() != _SOURCES["hash"]:
+            _MOVED.append(request.node.nodeid)
+            _warm()
+    yield
 
 
 def pytest_terminal_summary(terminalreporter):
+    tr = terminalreporter
+    if _MOVED:
+        tr.section("mpisph's sources changed during the run")
+        tr.write_line(f"the numba cache was warmed again before {len(_MOVED)} test(s), first {_MOVED[0]}: "
+                      f"an edit during a suite makes its bitwise comparisons mix sources")
     if not _margins:
         return
-    tr = terminalreporter
     rows = sorted(_margins, key=lambda r: r[3] / max(r[2], 1e-9))
     tight = [r for r in rows if r[3] < MARGIN_GOAL * r[2]]
     tr.section("subprocess time limits (tightest first)")

@@ -9,6 +9,11 @@ from mpisph.scene import load
 from conftest import ROOT, cli
 
 
+def flat(out):
+    """The output with its wrapped lines joined (the plain summary wraps at 100 characters)."""
+    return " ".join(out.split())
+
+
 def value(out, label):
     m = re.search(label + r"\s*=\s*([-0-9.e+]+)", out)
     assert m, f"{label} not in:\n{out}"
@@ -16,50 +21,66 @@ def value(out, label):
 
 
 def test_design_prints_the_chain(tmp_path):
-    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", "paper",
-             "--write-scene", tmp_path / "s.toml"])
+    """--verbose: the calibration chain at E30's dx (alpha 0.01, D_a = kappa / 8)."""
+    h = cal.normal_depth(20, 0.02, 0.01)
+    dx = float(f"{cal.dx_for_similarity(h, 0.01):.3g}")
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", "paper", "--dx", dx,
+             "--verbose", "--write-scene", tmp_path / "s.toml"])
     assert r.returncode == 0, r.stderr
     out = r.stdout
-    h = cal.normal_depth(20, 0.02, 0.01)
     assert value(out, "H") == pytest.approx(h, rel=1e-3)
     assert value(out, "V") == pytest.approx(20 / h, rel=1e-3)
-    # the E30 dx at alpha = 0.01: D_a = kappa / 8 = 0.05, rounded to 3 figures
     assert value(out, "dx") == pytest.approx(0.05 * h, rel=5e-3)
     assert value(out, "C_alpha D_a / kappa") == pytest.approx(1.0, rel=5e-3)
     c = value(out, "C_rough")
     # the calibrated model's band balance, with E31 printed beside it
-    assert c == pytest.approx(cal.c_rough_balance(0.02, h, 0.01, value(out, "dx")), rel=1e-3)
+    assert c == pytest.approx(cal.c_rough_balance(0.02, h, 0.01, dx), rel=1e-3)
     e31 = re.search(r"E31 \(the paper's relation, C_e = 1.74\) gives ([-0-9.e+]+)", out)
     assert e31, out
-    assert float(e31.group(1)) == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, value(out, "dx"), 0.01), rel=1e-3)
+    assert float(e31.group(1)) == pytest.approx(cal.c_rough_for_n(0.02, h, 0.01, dx, 0.01), rel=1e-3)
     assert "cost    400 m" in out and "cost   1500 m" in out and "h on 1 core" in out
-    # E30's D_a 0.05 lies below the range where the band balance passed its checks: the one warning
-    assert [ln for ln in out.splitlines() if ln.startswith("warning")] == [
-        "warning        D_a = 0.0501: below D_a 0.06 the band balance missed most of the reaches it was "
-        "checked on (docs/log/calibrate.md); check C_rough with `mpisph calibrate`",
-        "warning        D_a = 0.0501: no fed channel has been read below D_a 0.068, where one read n 2.0 % low, "
-        "and the error grew as D_a fell (docs/log/channels.md): read n in your channel only where beta has "
-        "stopped falling (scripts/channel_windows.py)"]
+    # E30's D_a 0.05 lies below the range where the band balance passed its checks, and below the ladder's
+    text = flat(out)
+    assert "below D_a 0.06 the band balance missed most of the reaches it was checked on" in text
+    assert "lies outside the measured" in text
     sc = load(tmp_path / "s.toml")                        # a valid scene
     assert sc.domain.periodic_x and "friction" in sc.effects
     assert sc.walls.c_rough == pytest.approx(c, rel=1e-3)
-    assert sc.particles.dx_m == pytest.approx(value(out, "dx"), rel=1e-6)
+    assert sc.particles.dx_m == pytest.approx(dx, rel=1e-6)
     assert sc.fluid[0].y_max_m - sc.fluid[0].y_min_m == pytest.approx(h, abs=sc.particles.dx_m)
     assert sc.physics.gravity_m_s2[0] / -sc.physics.gravity_m_s2[1] == pytest.approx(0.01, rel=1e-6)
 
 
+def test_design_speaks_plainly():
+    """Without --verbose: no line over 100 characters, the critical depth and
+    the regime in words, the particles across the depth, the rung that backs
+    the choice and the cost of the 400 m and 1500 m channels."""
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01])
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert max(len(ln) for ln in lines) <= 100 and len(lines) <= 14, r.stdout
+    text = flat(r.stdout)
+    yc = (20 ** 2 / 9.81) ** (1 / 3)
+    assert f"critical depth {yc:.3f} m" in text and "supercritical" in text
+    assert "particles across the depth" in text and "ladder rung" in text
+    assert "400 m" in text and "1500 m" in text
+    assert "E30" not in text and "C_rough" not in text           # the paper wall's chain is --verbose's
+    sub = cli(["design", "--discharge", 5, "--manning", 0.03, "--slope", 0.002])
+    assert "subcritical" in flat(sub.stdout)
+
+
 def test_design_writes_the_manning_bed_at_the_target_n_by_default(tmp_path):
     """The default scene's bed is the Manning bed with the target's n, and
-    none of the paper wall's C_rough warnings is printed for it: only the
-    one about the D_a (0.05) below the fed channels read so far."""
-    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--write-scene", tmp_path / "s.toml"])
+    none of the paper wall's C_rough warnings is printed for it."""
+    r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--verbose",
+             "--write-scene", tmp_path / "s.toml"])
     assert r.returncode == 0, r.stderr
     sc = load(tmp_path / "s.toml")
     assert "manning_friction" in sc.effects and "friction" not in sc.effects
     assert sc.walls.manning_n == pytest.approx(0.02 * cal.MANNING_IN_OVER_N, rel=1e-6)
     assert value(r.stdout, "n_in") == pytest.approx(sc.walls.manning_n, rel=1e-4)
-    warned = [ln for ln in r.stdout.splitlines() if ln.startswith("warning")]
-    assert len(warned) == 1 and "no fed channel has been read below D_a 0.068" in warned[0], warned
+    plain = r.stdout.split("\n\n")[0]
+    assert "C_rough" not in plain and "band balance" not in plain
 
 
 def test_design_writes_the_ladders_settings_and_prices_them(tmp_path):
@@ -70,7 +91,7 @@ def test_design_writes_the_ladders_settings_and_prices_them(tmp_path):
     the scene it writes."""
     from mpisph import cost
     r = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
-             "--scene-length", 400, "--write-scene", tmp_path / "c.toml"])
+             "--scene-length", 400, "--verbose", "--write-scene", tmp_path / "c.toml"])
     assert r.returncode == 0, r.stderr
     sc = load(tmp_path / "c.toml")
     assert sc.time.cfl == 0.3 and sc.particles.pair_float == "float32"
@@ -114,9 +135,11 @@ def test_design_channel_scene_with_inflow(tmp_path):
     sr = load(tmp_path / "r.toml")
     assert "hydrostatic_reinit" in sr.effects and sr.hydrostatic_reinit.level_weight == 0
     assert sr.hydrostatic_reinit.period_steps * estimate(sr)["dt"] == pytest.approx(2.0, rel=1e-3)
-    # --dx alone: alpha from E30 at D_a = 0.1 / H
-    a = value(r.stdout, "alpha")
-    assert a == pytest.approx(max(0.0, cal.alpha_for_similarity(0.1 / cal.normal_depth(5, 0.02, 0.01))), abs=1e-4)
+    # --dx alone: alpha stays where the fed channels were validated, and nothing warns about it
+    assert sc.physics.alpha == 0.01 and "alpha" not in " ".join(ln for ln in r.stdout.splitlines()
+                                                                  if ln.startswith("warning"))
+    r4 = cli(["design", "--discharge", 5, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.003])
+    assert "validated at alpha 0.01 only" in flat(r4.stdout)
 
 
 def test_design_warns_outside_the_calibration():
@@ -124,10 +147,10 @@ def test_design_warns_outside_the_calibration():
     r = cli(["design", "--discharge", 120, "--manning", 0.0098, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01,
              "--model", "paper"])
     assert r.returncode == 0, r.stderr
-    assert "E30 similarity number" in r.stdout and "too viscous-smooth" in r.stdout
-    assert "E12 gives k_s" in r.stdout                    # k_s = 3e-6 m: E31 unreliable
+    assert "E30 similarity number" in flat(r.stdout) and "too viscous-smooth" in flat(r.stdout)
+    assert "E12 gives k_s" in flat(r.stdout)                    # k_s = 3e-6 m: E31 unreliable
     r = cli(["design", "--discharge", 1, "--manning", 0.06, "--slope", 0.001, "--dx", 0.1, "--alpha", 0.01])
-    assert "subcritical" in r.stdout
+    assert "subcritical" in flat(r.stdout)
 
 
 def test_design_warns_where_the_band_balance_failed_its_checks():
@@ -139,22 +162,66 @@ def test_design_warns_where_the_band_balance_failed_its_checks():
                    "--model", "paper"])
     assert deep.returncode == 0 == shallow.returncode, deep.stderr + shallow.stderr
     assert cal.BAND_FIT_RANGE["d_a"][0] < 0.1 / 1.909 < cal.BAND_CHECKED_D_A_MIN
-    assert "below D_a 0.06 the band balance missed" in deep.stdout
-    assert "band balance missed" not in shallow.stdout and "band balance was measured" not in shallow.stdout
+    assert "below D_a 0.06 the band balance missed" in flat(deep.stdout)
+    assert "band balance missed" not in flat(shallow.stdout) and "band balance was measured" not in flat(shallow.stdout)
 
 
-def test_design_warns_below_the_smallest_d_a_a_fed_channel_was_read_at():
-    """The default dx of q = 20, n 0.02 (E30 at alpha 0.01) puts D_a below the
-    M4L channel's 0.068, for either bed; the D_a 0.2 target of M5L is above it."""
-    from mpisph.design import CHANNEL_MEASURED_D_A_MIN
-    deep = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01])
-    shallow = cli(["design", "--discharge", 1.43, "--manning", 0.022, "--slope", 0.01, "--dx", 0.1, "--alpha", 0.01])
-    paper = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", "paper"])
-    assert deep.returncode == shallow.returncode == paper.returncode == 0, deep.stderr + shallow.stderr
-    assert value(deep.stdout, "D_a = dx/H") < CHANNEL_MEASURED_D_A_MIN < value(shallow.stdout, "D_a = dx/H")
-    assert "no fed channel has been read below D_a 0.068" in deep.stdout
-    assert "no fed channel has been read below" in paper.stdout
-    assert "no fed channel has been read below" not in shallow.stdout
+def test_design_never_leaves_the_ladder_without_saying_so():
+    """design's own dx lies inside the D_a the ladder measured, for either
+    bed; a --dx outside it is warned about with the range of dx to choose
+    from, and the nearest rung is named."""
+    from mpisph.design import measured_range
+    lo, hi = measured_range()
+    h = cal.normal_depth(20, 0.02, 0.01)
+    for model in ("manning", "paper"):
+        r = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--model", model, "--verbose"])
+        assert r.returncode == 0, r.stderr
+        assert lo * 0.95 <= value(r.stdout, "D_a = dx/H") <= hi * 1.05
+        assert "lies outside the measured" not in flat(r.stdout)
+    fine = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--dx", 0.05])
+    assert f"D_a {0.05 / h:.3g} lies outside the measured" in flat(fine.stdout)
+    assert "nearest measured: ladder rung" in flat(fine.stdout)
+
+
+def test_design_picks_the_cheapest_rung_within_the_tolerance():
+    """The rung design picks is within --tolerance in n and depth, and no
+    cheaper measured rung is; a tolerance no rung meets picks the most
+    accurate one and says so."""
+    from mpisph import design as des
+    for tol in (1.0, 2.0, 3.0, 5.0):
+        rung, met = des.choose(tol)
+        if met:
+            assert max(abs(rung.n_err_pct), abs(rung.depth_err_pct)) <= tol
+            assert not any(max(abs(r.n_err_pct), abs(r.depth_err_pct)) <= tol and r.wall_h < rung.wall_h
+                           for r in des.LADDER)
+    rung, met = des.choose(0.01)
+    assert not met and rung == min(des.LADDER, key=lambda r: max(abs(r.n_err_pct), abs(r.depth_err_pct)))
+    r = cli(["design", "--discharge", 7.26, "--manning", 0.026, "--slope", 0.01, "--tolerance", 0.01])
+    assert "no measured rung is within 0.01 %" in flat(r.stdout)
+    d, st = des.plan(7.26, 0.026, 0.01, 3.0)
+    best, _ = des.choose(3.0)
+    assert (st["kernel"], st["h_over_dx"]) == (best.kernel, best.h_over_dx)
+    assert d["d_a"] == pytest.approx(best.d_a, rel=5e-3) and d["alpha"] == 0.01
+
+
+def test_the_ladder_in_design_is_the_measured_one():
+    """mpisph.design.LADDER holds the rows of docs/channel_accuracy_cost.csv
+    (and M4L, the D_a 0.068 channel of docs/log/channels.md)."""
+    import csv
+    from mpisph import design as des
+    rows = list(csv.DictReader(open(ROOT / "docs" / "channel_accuracy_cost.csv")))
+    assert len(rows) >= 1
+    by_name = {r.name: r for r in des.LADDER}
+    for row in rows:
+        rung = by_name[row["name"]]
+        assert (rung.kernel, rung.h_over_dx) == (row["kernel"], float(row["h_over_dx"]))
+        assert rung.d_a == pytest.approx(float(row["d_a"]), abs=6e-3)
+        n_err = 100 * (float(row["n"]) / float(row["n_target"]) - 1)
+        h_err = 100 * (float(row["depth_m"]) / float(row["depth_target_m"]) - 1)
+        assert rung.n_err_pct == pytest.approx(n_err, abs=0.006)
+        assert rung.depth_err_pct == pytest.approx(h_err, abs=0.006)
+        assert rung.wall_h == pytest.approx(float(row["wall_h"]), abs=0.006)
+    assert set(by_name) - {r["name"] for r in rows} <= {"M4L"}
 
 
 @pytest.mark.parametrize("args,msg", [
@@ -162,6 +229,7 @@ def test_design_warns_below_the_smallest_d_a_a_fed_channel_was_read_at():
     (["--discharge", 20, "--manning", -1, "--slope", 0.01], "--manning must be > 0"),
     (["--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--dx", 0], "--dx must be > 0"),
     (["--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--alpha", -0.1], "--alpha must be >= 0"),
+    (["--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--tolerance", 0], "--tolerance must be > 0"),
 ])
 def test_design_bad_input(args, msg):
     r = cli(["design"] + args)

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+from pathlib import Path
 import pytest
 
 from mpisph.kernels import grid as kgrid
@@ -359,25 +360,33 @@ def test_numba_cache_folder_follows_every_source_file(tmp_path):
     assert moved != first and moved.is_dir() and not first.exists()
 
 
-@pytest.mark.xfail(strict=True, reason="a known defect (docs/log/testing.md, 2026-12-20): the pair loops give "
-                   "other last bits where they are compiled than where they are loaded from numba's cache; "
-                   "the suite (conftest) and .ci/setup fill the cache first, so the runs a test compares load them")
-def test_pair_loops_compiled_afresh_equal_loaded_from_cache(tmp_path):
-    """The bitwise claims (1 rank = N ranks, before = after a refactor) compare
-    runs whose processes may compile the kernels or load them from numba's
-    cache.  The pair loops should give the same bits either way: two
-    processes over one empty cache, the first compiling, the second loading.
-    They do not (xfail, strict: the day they do, this fails and the mark goes)."""
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[1]
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), NUMBA_NUM_THREADS="1",
-               PYTHONPATH=str(root))
-    sums = []
-    for k in ("compiled", "loaded"):
-        out = tmp_path / f"{k}.npz"
-        subprocess.run([sys.executable, str(root / "tests" / "mpi" / "pair_sums.py"), str(out)], env=env,
-                       check=True, timeout=600)
-        sums.append(np.load(out))
-    assert (tmp_path / "cache").is_dir() and len(sums[0].files) == 10
-    for name in sums[0].files:
-        assert np.array_equal(sums[0][name], sums[1][name]), name
+def test_a_run_over_a_cold_cache_equals_one_over_a_warm_cache(tmp_path):
+    """A kernel compiled in a process gives other last bits than the same
+    kernel loaded from numba's cache (docs/log/testing.md, 2026-12-20), so
+    ``mpisph run`` makes every rank load: over a cold cache folder, rank 0
+    first fills it with ``mpisph warmup`` in a subprocess.  One side of the
+    pair here starts from an empty cache (2 ranks: the warm-up compiles, the
+    ranks load), the other from the cache the first left (1 rank): the final
+    particles are bitwise the same."""
+    import h5py
+    from conftest import mpirun
+    from mpisph.jit import WARM_MARK, source_hash
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    scene = Path(__file__).resolve().parent / "channel_tiny.toml"
+    runs = []
+    for n in (2, 1):
+        out = tmp_path / f"run{n}"
+        r = mpirun(n, ["-m", "mpisph", "run", scene, "--out", out, "--stop-after-steps", "300"], timeout=900,
+                   env=env)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert ("compiling the numba kernels into the cache first" in r.stderr) == (n == 2), r.stderr
+        runs.append(out)
+    assert (tmp_path / "cache" / f"numba-{source_hash()}" / WARM_MARK).is_file()
+    state = []
+    for out in runs:
+        with h5py.File(out / "checkpoint_000000300.h5", "r") as h:
+            g = h["particles"]
+            order = np.argsort(g["id"][:])
+            state.append({k: g[k][:][order] for k in ("id", "x", "y", "vx", "vy", "rho")})
+    for k in state[0]:
+        assert np.array_equal(state[0][k], state[1][k]), k

@@ -148,6 +148,20 @@ def test_manning_channel_two_ranks_equal_one_rank(tmp_path, outlet):
     assert_same(one, two)
 
 
+def test_manning_channel_with_wendland_at_designs_settings_two_ranks_equal_one_rank(tmp_path):
+    """The Manning bed with the Wendland C2 kernel at h = 2 dx, the float32
+    pair loop and Courant 0.3 (a rung of the fed-channel ladder that design
+    may choose): the filling channel's state on 2 ranks equals 1 rank's."""
+    scene = ROOT / "tests" / "channel_tiny.toml"
+    opts = ("remove_effect=friction", "add_effect=manning_friction", "walls.manning_n=0.02",
+            "particles.kernel=wendland_c2", "particles.h_over_dx=2.0", "particles.pair_float=float32",
+            "time.cfl=0.3")
+    one = state(tmp_path, 1, scene, 1000, *opts)
+    two = state(tmp_path, 2, scene, 1000, "rebalance_every=20", *opts)
+    assert two["n_owned"][-1].min() > 0
+    assert_same(one, two)
+
+
 def test_deferred_edits_two_ranks_equal_one_rank_with_fewer_builds(tmp_path):
     """time.defer_edits: the inflow adds and the outflow removes particles
     only at steps that rebuild the lists for another reason. With the four

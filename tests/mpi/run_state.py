@@ -12,6 +12,7 @@ import sys
 import numpy as np
 
 from decomposition.comm import SlabDecomposition, abort_on_error, world
+from mpisph.cli import ensure_warm
 from mpisph.scene import load
 from mpisph.particles import STATE_FIELDS
 from mpisph.simulation import Simulation
@@ -42,6 +43,7 @@ def main():
             setattr(obj, key, (v.lower() == "true") if isinstance(cur, bool)
                     else json.loads(v) if isinstance(cur, list) else type(cur)(v))
     comm = world()
+    ensure_warm(comm)                 # every rank loads the kernels, as under `mpisph run`
     if "halo_scale" in opts:          # a deliberately wrong halo width, to show the tests catch it
         import mpisph.simulation as ms
         ms.HALO_SKIN = opts["halo_scale"] - 1.0

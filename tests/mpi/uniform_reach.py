@@ -25,11 +25,13 @@ import numpy as np
 
 from decomposition.comm import SlabDecomposition, abort_on_error, world
 from mpisph import checkpoint
+from mpisph.cli import ensure_warm
 from mpisph.scene import load
 from mpisph.simulation import Simulation
 
 
 def start(args, sc, comm):
+    ensure_warm(comm)                 # every rank loads the kernels, as under `mpisph run`
     sim = Simulation(sc, SlabDecomposition.factory(comm), None, log=None)
     if args.restart:
         _, resolved, _ = checkpoint.read(args.restart)
@@ -43,7 +45,7 @@ def start(args, sc, comm):
 
 def e17_force_x(sc, f, walls, length):
     """E17 summed over this rank's fluid, recomputed here from the particles'
-    state and METHOD.md's formula, not read from the friction effect: each
+    state and the formula of docs/method.md section 3, not read from the friction effect: each
     fluid particle with a wall particle within r0 (periodic in x) gets
     m a = -m (C_rough / r0) |v| v, once (walls.friction_count "particle").
     Streamwise force per metre of channel (N/m)."""
