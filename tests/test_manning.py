@@ -84,7 +84,7 @@ def run_bed(s, n_manning, band, delta=None, min_depth=1e-3, x0=-1.0):
     sums = [np.zeros(ns) for _ in range(5)]
     accel, lost = np.zeros(ns), np.zeros(ns, np.int64)
     top = kbed.station_tops(n, s["order"], s["x"], s["y"], s["dist"], 0.0, k0, 1.0 / delta, ns,
-                            mp.COLUMN_GAP_OVER_DX * s["dx"])
+                            3.0 * s["h"])
     kbed.deposit(n, s["order"], s["x"], s["y"], top, s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"], s["tx"],
                  s["ty"], s["dist"], band, 0.0, k0, 1.0 / delta, *sums)
     kbed.station_forces(*sums, delta, G * n_manning ** 2, min_depth, accel, lost)
@@ -142,7 +142,7 @@ def cloud_fixture(x, y, vx, vy, mass, dx, segments, rho=1000.0):
     n = len(x)
     cs = 2.0 * dx
     nx, ny = int(math.ceil((x.max() + 2.0) / cs)) + 4, int(math.ceil((y.max() + 1.0) / cs)) + 1
-    s = dict(x=x, y=y, vx=vx, vy=vy, rho=np.full(n, rho), mass=mass, dx=dx, owned=n, n=n,
+    s = dict(x=x, y=y, vx=vx, vy=vy, rho=np.full(n, rho), mass=mass, dx=dx, h=1.5 * dx, owned=n, n=n,
              length=float(x.max()) + 1.0, order=np.zeros(n, np.int64), cell_start=np.zeros(nx * ny + 1, np.int64))
     kgrid.bin_particles(x, y, np.arange(n, dtype=np.int64), n, 0.0, 0.0, 1.0 / cs, -3, nx, ny, s["cell_start"],
                         s["order"])
@@ -183,7 +183,7 @@ def test_bed_drawn_with_a_slope_takes_the_stress_per_unit_bed_length(theta):
     inner = (s["s"] > 3.0) & (s["s"] < 9.0)
     force_per_m = float(np.sum(s["mass"][inner] * along[inner])) / 6.0
     tau = 1000.0 * G * n_m ** 2 * u * u / depth ** (1.0 / 3.0)
-    assert count > 0 and lost <= 2                      # a corner station at an end of the slanted lattice
+    assert count > 0 and lost <= 4                      # corner stations at the ends of the slanted lattice
     assert abs(force_per_m / -tau - 1) < 0.01, force_per_m / -tau
 
 

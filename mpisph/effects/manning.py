@@ -29,8 +29,8 @@ same channel as a horizontal bed under tilted gravity get the same stress.
 Other walls (a gate, a tank's sides) get none.  The band: fluid particles
 closer than r0 to a bed segment (E17's r0).  The water column of a station
 is its connected water: from the bed up to the first vertical gap wider
-than 2 dx (kernels.bed.station_tops), so spray, a jump's detached drops or
-water on a deck above dry ground do not count in H and U.  A station under
+than the kernel's support (kernels.bed.station_tops), so spray, a jump's
+detached drops or water on a deck above dry ground do not count in H and U.  A station under
 water with no band particle near gives no force: ``lost`` counts them
 (the counter ``friction_lost_stations``, each station once over the ranks;
 a flowing band is dense).
@@ -44,7 +44,6 @@ from .base import TalliedForce
 from .registry import register
 
 UP_FACING = 0.5     # a segment is a bed when its unit normal's y component is at least this
-COLUMN_GAP_OVER_DX = 2.0    # a vertical gap wider than this many dx ends a station's connected water
 
 
 def bed_segments(segments):
@@ -75,7 +74,7 @@ class ManningFriction(TalliedForce):
         self.delta = self.period / max(1, round(self.period / dx)) if self.period else dx
         self.band = scene.r0
         self.min_depth = 0.01 * dx
-        self.gap = COLUMN_GAP_OVER_DX * dx
+        self.gap = scene.support          # a vertical gap wider than the kernel's support ends the column
         self.x_max = d.x_max_m
         self.segments = bed_segments(scene.walls.segments)
         self.dist = self.tx = self.ty = self.vol = np.zeros(0)
@@ -84,9 +83,9 @@ class ManningFriction(TalliedForce):
         self.s_lost = np.zeros(0, np.int64)
 
     def radius(self):
-        # a band particle reads its stations within D, a station the particles within D of it;
-        # the halo adds a skin of a tenth of the radius, which particles may drift by
-        return 2.0 * self.delta / 0.9
+        # a band particle reads its stations within D, a station's sums the particles within D of it and
+        # its column the particles within 2 D; the halo adds a skin of a tenth of the radius
+        return 3.0 * self.delta / 0.9
 
     def _stations(self, g):
         """The global index of the first local station (at x_min + k0 D), and

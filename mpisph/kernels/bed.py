@@ -10,11 +10,12 @@ Four passes per Runge-Kutta stage:
   and that segment's unit tangent t, from its position alone, so owned and
   halo particles get the same values on any decomposition; the band is the
   particles closer than ``band`` (r0) to the bed;
-* :func:`station_tops`: each station's connected water column.  Its
-  particles (those of weight l_s > 0) sorted by height; the column starts at
-  the lowest if that one lies within ``gap`` of the bed, and ends below the
-  first vertical gap wider than ``gap`` (spray above the surface, the water
-  on a deck above dry ground, are not part of it);
+* :func:`station_tops`: each station's connected water column.  The
+  particles within 2 D of it sorted by height; the column starts at the
+  lowest if that one lies within ``gap`` (the kernel's support) of the bed,
+  and ends below the first vertical gap wider than ``gap``: water out of
+  kernel reach of the water below, such as spray above the surface or the
+  water on a deck above dry ground, is not part of it;
 * :func:`deposit`: per station, sum l_s V_j, l_s m_j and l_s V_j (v_j . t_j)
   over the particles of its connected column (V_j = m_j / rho_j), and
   l_s m_j and l_s m_j t_y over the band: the column's vertical depth
@@ -89,15 +90,16 @@ _station = jit(inline="always")(_station)
 @jit
 def station_tops(n, order, x, y, dist, x0, k0, inv_delta, ns, gap):
     """``top[k]``: the height of the highest particle of station k's connected
-    column (module docstring); -inf where the lowest particle of the station
+    column (module docstring), judged from the particles within 2 D of the
+    station (a strip twice the weights' width, so that the disorder of a few
+    particles a row does not open a false gap); -inf where the lowest of them
     is farther than ``gap`` from the bed or the station has none."""
     count = np.zeros(ns + 1, np.int64)
     for m in range(n):
         k, w1 = _station(x[order[m]], x0, k0, inv_delta)
-        if 0 <= k < ns:
-            count[k + 1] += 1
-        if w1 > 0.0 and 0 <= k + 1 < ns:
-            count[k + 2] += 1
+        for kk in range(k - 1, k + 2 + (1 if w1 > 0.0 else 0)):
+            if 0 <= kk < ns:
+                count[kk + 1] += 1
     start = np.cumsum(count)
     fill = start[:ns].copy()
     ys = np.empty(start[ns])
@@ -105,27 +107,33 @@ def station_tops(n, order, x, y, dist, x0, k0, inv_delta, ns, gap):
     for m in range(n):
         j = order[m]
         k, w1 = _station(x[j], x0, k0, inv_delta)
-        if 0 <= k < ns:
-            ys[fill[k]] = y[j]
-            ds[fill[k]] = dist[j]
-            fill[k] += 1
-        if w1 > 0.0 and 0 <= k + 1 < ns:
-            ys[fill[k + 1]] = y[j]
-            ds[fill[k + 1]] = dist[j]
-            fill[k + 1] += 1
+        for kk in range(k - 1, k + 2 + (1 if w1 > 0.0 else 0)):
+            if 0 <= kk < ns:
+                ys[fill[kk]] = y[j]
+                ds[fill[kk]] = dist[j]
+                fill[kk] += 1
     top = np.full(ns, -np.inf)
     for k in range(ns):
         a, b = start[k], start[k + 1]
         if b == a:
             continue
-        idx = np.argsort(ys[a:b], kind="mergesort") + a
-        if ds[idx[0]] > gap:
+        # insertion sort by height, in place: the grid order is bottom to top by cell, so nearly sorted
+        for i in range(a + 1, b):
+            yv, dv = ys[i], ds[i]
+            m = i - 1
+            while m >= a and ys[m] > yv:
+                ys[m + 1] = ys[m]
+                ds[m + 1] = ds[m]
+                m -= 1
+            ys[m + 1] = yv
+            ds[m + 1] = dv
+        if ds[a] > gap:
             continue
-        t = ys[idx[0]]
-        for i in range(1, b - a):
-            if ys[idx[i]] - t > gap:
+        t = ys[a]
+        for i in range(a + 1, b):
+            if ys[i] - t > gap:
                 break
-            t = ys[idx[i]]
+            t = ys[i]
         top[k] = t
     return top
 

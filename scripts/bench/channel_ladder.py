@@ -135,10 +135,11 @@ def run(only, code):
         go_on = folder.is_dir() and any(folder.glob("checkpoint_*.h5"))
         cmd = [str(ROOT / ".venv" / "bin" / "mpiexec"), "-n", "2", python(), "-m", "mpi4py", "-m", "mpisph",
                "run", str(OUT / f"{name}.toml"), "--checkpoint-wall", "900"]
-        cmd += ["--restart", str(folder)] if go_on else ["--force"]
+        cmd += ["--restart", str(folder)] if go_on else ["--force", "--out", str(folder)]
         t0, stamp = time.perf_counter(), time.strftime("%Y-%m-%d %H:%M:%S")
         with open(OUT / f"{name}.log", "a") as log:
-            STOP["child"] = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
+            # the working folder is the code's: `python -m` puts it first on sys.path, before PYTHONPATH
+            STOP["child"] = subprocess.Popen(cmd, cwd=code or ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
                                              start_new_session=True)
             rc = STOP["child"].wait()
         STOP["child"] = None
@@ -249,9 +250,52 @@ def figure(rows, png_path):
     fig.savefig(png_path, dpi=110)
 
 
+def intervals(name):
+    """(particles, wall seconds per step) of each interval between two progress
+    lines of a rung's log, every segment of it (a segment's lines are cumulative
+    from its start: steps / steps-per-second is its wall so far)."""
+    import re
+    pat = re.compile(r"\[mpisph\] (?:t|done) ([0-9.e+-]+)/\S+ s\s+step (\d+)\s+dt \S+ s\s+([0-9.]+) steps/s\s+"
+                     r"([0-9.]+) M particle-steps/s")
+    out, prev, step0 = [], None, None
+    for line in (OUT / f"{name}.log").read_text().splitlines():
+        if "fluid +" in line and "particles" in line:          # a segment starts
+            prev, step0 = None, None
+            m0 = re.search(r"step (\d+)\)", line)
+            step0 = int(m0.group(1)) if m0 else 0
+            continue
+        m = pat.search(line)
+        if not m or step0 is None:
+            continue
+        step, sps, pps = int(m.group(2)), float(m.group(3)), float(m.group(4)) * 1e6
+        wall = (step - step0) / sps if sps > 0 else 0.0
+        cur = (step, wall, pps * wall)
+        if prev and cur[0] > prev[0] and cur[1] > prev[1]:
+            ds, dw, dp = cur[0] - prev[0], cur[1] - prev[1], cur[2] - prev[2]
+            out.append((dp / ds, dw / ds))
+        prev = cur
+    return out
+
+
+def fit():
+    """Per kernel setting, the least-squares line seconds-per-step = t0 + N / R
+    over every interval of its finished rungs (2 ranks x 1 thread)."""
+    rows = {}
+    for name, d_a, kernel, hdx, dx in rungs():
+        if (OUT / name / "ladder_done").exists():
+            rows.setdefault((kernel, hdx), []).extend(intervals(name))
+    for (kernel, hdx), pts in sorted(rows.items()):
+        n, sec = np.array(pts).T
+        a = np.vstack([np.ones_like(n), n]).T
+        (t0, inv_r), *_ = np.linalg.lstsq(a, sec, rcond=None)
+        resid = sec - (t0 + inv_r * n)
+        print(f"{kernel} h = {hdx:g} dx: t0 = {t0 * 1e3:.3f} ms per step, R = {1 / inv_r / 1e6:.3f} M particle-steps/s "
+              f"on 2 ranks ({len(n)} intervals, N {n.min():.0f}-{n.max():.0f}, rms {np.sqrt(np.mean(resid ** 2)) * 1e3:.3f} ms)")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("design", "run", "read"))
+    ap.add_argument("what", choices=("design", "run", "read", "fit"))
     ap.add_argument("--only", nargs="+", metavar="NAME", help="these rungs only (names as L027_g15)")
     ap.add_argument("--code", metavar="DIR", help="run the mpisph package of this checkout (a frozen worktree)")
     ap.add_argument("--csv", help="write the table here (read)")
@@ -261,6 +305,8 @@ def main(argv=None):
         design(a.only)
     elif a.what == "run":
         run(a.only, a.code)
+    elif a.what == "fit":
+        fit()
     else:
         read_all(a.csv, a.png)
     return 0
