@@ -83,10 +83,11 @@ def run_bed(s, n_manning, band, delta=None, min_depth=1e-3, x0=-1.0):
     ns = int((s["length"] + 2.0 - x0) / delta) + 2
     sums = [np.zeros(ns) for _ in range(5)]
     accel, lost = np.zeros(ns), np.zeros(ns, np.int64)
-    top = kbed.station_tops(n, s["order"], s["x"], s["y"], s["dist"], 0.0, k0, 1.0 / delta, ns,
-                            3.0 * s["h"])
-    kbed.deposit(n, s["order"], s["x"], s["y"], top, s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"], s["tx"],
-                 s["ty"], s["dist"], band, 0.0, k0, 1.0 / delta, *sums)
+    layer = 1.5 * s["h"]                                  # half the Gaussian's support, as the effect's
+    top, occupied = np.zeros(ns, np.int64), np.zeros((ns, int(10.0 / layer) + 2), np.uint8)
+    kbed.station_tops(n, s["order"], s["x"], s["dist"], 0.0, k0, 1.0 / delta, layer, occupied, top)
+    kbed.deposit(n, s["order"], s["x"], s["dist"], top, layer, s["mass"] / s["rho"], s["mass"], s["vx"], s["vy"],
+                 s["tx"], s["ty"], band, 0.0, k0, 1.0 / delta, *sums)
     kbed.station_forces(*sums, delta, G * n_manning ** 2, min_depth, accel, lost)
     fx, fy, count = kbed.band_forces(s["owned"], s["x"], s["mass"], s["dist"], band, s["tx"], s["ty"], 0.0, k0,
                                      1.0 / delta, accel, ax, ay)

@@ -28,9 +28,10 @@ strip, D / cos(theta) (kernels.bed): a bed drawn with a real slope and the
 same channel as a horizontal bed under tilted gravity get the same stress.
 Other walls (a gate, a tank's sides) get none.  The band: fluid particles
 closer than r0 to a bed segment (E17's r0).  The water column of a station
-is its connected water: from the bed up to the first vertical gap wider
-than the kernel's support (kernels.bed.station_tops), so spray, a jump's
-detached drops or water on a deck above dry ground do not count in H and U.  A station under
+is its connected water: from the bed up to the first empty layer, half
+the kernel's support high, by distance to the bed (kernels.bed.station_tops),
+so spray, a jump's detached drops or water on a deck above dry ground do not
+count in H and U.  A station under
 water with no band particle near gives no force: ``lost`` counts them
 (the counter ``friction_lost_stations``, each station once over the ranks;
 a flowing band is dense).
@@ -74,7 +75,9 @@ class ManningFriction(TalliedForce):
         self.delta = self.period / max(1, round(self.period / dx)) if self.period else dx
         self.band = scene.r0
         self.min_depth = 0.01 * dx
-        self.gap = scene.support          # a vertical gap wider than the kernel's support ends the column
+        # the connected column's layers: half the kernel's support, to the domain's height
+        self.layer = 0.5 * scene.support
+        self.layers = int(math.ceil((d.y_max_m - d.y_min_m) / self.layer)) + 2
         self.x_max = d.x_max_m
         self.segments = bed_segments(scene.walls.segments)
         self.dist = self.tx = self.ty = self.vol = np.zeros(0)
@@ -94,7 +97,8 @@ class ManningFriction(TalliedForce):
         ns = int(math.ceil(g.nx * g.cell_size / self.delta)) + 3
         if len(getattr(self, "s_vol", ())) != ns:
             self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin, self.accel = (np.zeros(ns) for _ in range(6))
-            self.s_lost = np.zeros(ns, np.int64)
+            self.s_lost, self.top = np.zeros(ns, np.int64), np.zeros(ns, np.int64)
+            self.occupied = np.zeros((ns, self.layers), np.uint8)
         return k0
 
     def rates(self, ctx):
@@ -107,10 +111,10 @@ class ManningFriction(TalliedForce):
         k0 = self._stations(g)
         inv = 1.0 / self.delta
         n_grid = g.cell_start[-1]
-        top = kbed.station_tops(n_grid, ctx.order, f.x, f.y, self.dist, self.x_min, k0, inv, len(self.s_vol),
-                                self.gap)
-        kbed.deposit(n_grid, ctx.order, f.x, f.y, top, self.vol, f.mass, f.vx, f.vy, self.tx, self.ty, self.dist,
-                     self.band, self.x_min, k0, inv, self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin)
+        kbed.station_tops(n_grid, ctx.order, f.x, self.dist, self.x_min, k0, inv, self.layer, self.occupied, self.top)
+        kbed.deposit(n_grid, ctx.order, f.x, self.dist, self.top, self.layer, self.vol, f.mass, f.vx, f.vy, self.tx,
+                     self.ty, self.band, self.x_min, k0, inv, self.s_vol, self.s_mass, self.s_q, self.s_band,
+                     self.s_sin)
         kbed.station_forces(self.s_vol, self.s_mass, self.s_q, self.s_band, self.s_sin, self.delta,
                             self.g * self.n * self.n, self.min_depth, self.accel, self.s_lost)
         self.k0 = k0

@@ -10,12 +10,14 @@ Four passes per Runge-Kutta stage:
   and that segment's unit tangent t, from its position alone, so owned and
   halo particles get the same values on any decomposition; the band is the
   particles closer than ``band`` (r0) to the bed;
-* :func:`station_tops`: each station's connected water column.  The
-  particles within 2 D of it sorted by height; the column starts at the
-  lowest if that one lies within ``gap`` (the kernel's support) of the bed,
-  and ends below the first vertical gap wider than ``gap``: water out of
-  kernel reach of the water below, such as spray above the surface or the
-  water on a deck above dry ground, is not part of it;
+* :func:`station_tops`: each station's connected water column.  Above the
+  bed, layers of height ``layer`` (half the kernel's support) by distance
+  to the bed; a layer is occupied where a particle within 2 D of the
+  station lies in it; the column is the layers from the bed up to the
+  first empty one.  Water beyond an empty layer, out of kernel reach of
+  the water below, such as spray above the surface or the water on a deck
+  above dry ground, is not part of it.  (No sort: one pass over the
+  particles, one over the layers.)
 * :func:`deposit`: per station, sum l_s V_j, l_s m_j and l_s V_j (v_j . t_j)
   over the particles of its connected column (V_j = m_j / rho_j), and
   l_s m_j and l_s m_j t_y over the band: the column's vertical depth
@@ -34,7 +36,7 @@ Four passes per Runge-Kutta stage:
 :func:`deposit` visits the particles in the lists' grid order (cells column
 by column, bottom to top, particles within a cell by global id), so every
 station's sums run in the same order whatever the decomposition; a
-station's column depends only on the set of its particles' heights.
+station's column depends only on the set of its particles' distances.
 """
 import math
 
@@ -88,83 +90,61 @@ _station = jit(inline="always")(_station)
 
 
 @jit
-def station_tops(n, order, x, y, dist, x0, k0, inv_delta, ns, gap):
-    """``top[k]``: the height of the highest particle of station k's connected
-    column (module docstring), judged from the particles within 2 D of the
-    station (a strip twice the weights' width, so that the disorder of a few
-    particles a row does not open a false gap); -inf where the lowest of them
-    is farther than ``gap`` from the bed or the station has none."""
-    count = np.zeros(ns + 1, np.int64)
-    for m in range(n):
-        k, w1 = _station(x[order[m]], x0, k0, inv_delta)
-        for kk in range(k - 1, k + 2 + (1 if w1 > 0.0 else 0)):
-            if 0 <= kk < ns:
-                count[kk + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:ns].copy()
-    ys = np.empty(start[ns])
-    ds = np.empty(start[ns])
+def station_tops(n, order, x, dist, x0, k0, inv_delta, layer, occupied, top):
+    """``top[k]``: how many layers of height ``layer`` above the bed station
+    k's connected water fills (module docstring): the layers a particle
+    within 2 D of the station occupies, by its distance to the bed, counted
+    from the bed up to the first empty one.  ``occupied``: (stations, layers)
+    scratch, overwritten."""
+    ns, nl = occupied.shape
+    occupied[:, :] = 0
+    limit = nl * layer
     for m in range(n):
         j = order[m]
+        if not dist[j] < limit:
+            continue
+        lj = int(dist[j] / layer)
         k, w1 = _station(x[j], x0, k0, inv_delta)
         for kk in range(k - 1, k + 2 + (1 if w1 > 0.0 else 0)):
             if 0 <= kk < ns:
-                ys[fill[kk]] = y[j]
-                ds[fill[kk]] = dist[j]
-                fill[kk] += 1
-    top = np.full(ns, -np.inf)
+                occupied[kk, lj] = 1
     for k in range(ns):
-        a, b = start[k], start[k + 1]
-        if b == a:
-            continue
-        # insertion sort by height, in place: the grid order is bottom to top by cell, so nearly sorted
-        for i in range(a + 1, b):
-            yv, dv = ys[i], ds[i]
-            m = i - 1
-            while m >= a and ys[m] > yv:
-                ys[m + 1] = ys[m]
-                ds[m + 1] = ds[m]
-                m -= 1
-            ys[m + 1] = yv
-            ds[m + 1] = dv
-        if ds[a] > gap:
-            continue
-        t = ys[a]
-        for i in range(a + 1, b):
-            if ys[i] - t > gap:
-                break
-            t = ys[i]
+        t = 0
+        while t < nl and occupied[k, t]:
+            t += 1
         top[k] = t
-    return top
 
 
 @jit
-def deposit(n, order, x, y, top, vol, mass, vx, vy, tx, ty, dist, band, x0, k0, inv_delta,
+def deposit(n, order, x, dist, top, layer, vol, mass, vx, vy, tx, ty, band, x0, k0, inv_delta,
             s_vol, s_mass, s_q, s_band, s_sin):
     """The stations' sums (module docstring) over the particles
-    ``order[:n]`` of each station's connected column (``y <= top``); station
-    k of the arrays sits at x0 + (k0 + k) D (``inv_delta`` = 1 / D; x0 the
-    global origin, so that a particle's weights are the same numbers on
-    every rank).  Particles beyond the arrays' stations add nothing there."""
+    ``order[:n]`` of each station's connected column (fewer than ``top[k]``
+    layers above the bed); station k of the arrays sits at x0 + (k0 + k) D
+    (``inv_delta`` = 1 / D; x0 the global origin, so that a particle's
+    weights are the same numbers on every rank).  Particles beyond the
+    arrays' stations add nothing there."""
     ns = len(s_vol)
     s_vol[:] = 0.0
     s_mass[:] = 0.0
     s_q[:] = 0.0
     s_band[:] = 0.0
     s_sin[:] = 0.0
+    limit = (top.max() + 1) * layer if len(top) else 0.0       # no int() of a distance beyond every column
     for m in range(n):
         j = order[m]
+        lj = int(dist[j] / layer) if dist[j] < limit else -1
         k, w1 = _station(x[j], x0, k0, inv_delta)
         q = vol[j] * (vx[j] * tx[j] + vy[j] * ty[j])
         b = mass[j] if dist[j] < band else 0.0
-        if 0 <= k < ns and y[j] <= top[k]:
+        if 0 <= k < ns and 0 <= lj < top[k]:
             w = 1.0 - w1
             s_vol[k] += w * vol[j]
             s_mass[k] += w * mass[j]
             s_q[k] += w * q
             s_band[k] += w * b
             s_sin[k] += w * b * ty[j]
-        if 0 <= k + 1 < ns and y[j] <= top[k + 1]:
+        if 0 <= k + 1 < ns and 0 <= lj < top[k + 1]:
             s_vol[k + 1] += w1 * vol[j]
             s_mass[k + 1] += w1 * mass[j]
             s_q[k + 1] += w1 * q
