@@ -61,9 +61,9 @@ def _design_parser(sub):
     ap.add_argument("--discharge", type=float, required=True, metavar="Q", help="unit discharge q (m^2/s)")
     ap.add_argument("--manning", type=float, required=True, metavar="N", help="Manning n of the channel (s/m^(1/3))")
     ap.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
-    ap.add_argument("--tolerance", type=float, default=2.0, metavar="PCT",
-                   help="the error in n (and depth) you accept, in per cent: design picks the cheapest dx and "
-                        "kernel the fed-channel ladder measured within it (default 2)")
+    ap.add_argument("--tolerance", type=float, default=3.0, metavar="PCT",
+                   help="the error in n you accept, in per cent: design picks the cheapest dx and kernel the "
+                        "fed-channel ladder measured within it (default 3, mpisph.design.DEFAULT_TOLERANCE_PCT)")
     ap.add_argument("--alpha", type=float, help="artificial viscosity alpha (default 0.01, where the fed "
                    "channels were validated)")
     ap.add_argument("--dx", type=float, help="particle size (m) (default: from the ladder for --tolerance)")
@@ -98,7 +98,8 @@ def _design_parser(sub):
 
 
 def _calibrate_parser(sub):
-    k = sub.add_parser("calibrate", help="find C_rough for a target Manning n by short periodic-reach runs")
+    k = sub.add_parser("calibrate", help="adjust the bed's coefficient (the Manning bed's n_in, or the paper "
+                                         "wall's C_rough) until short periodic reaches flow at the target n")
     k.add_argument("--manning", type=float, required=True, metavar="N", help="target Manning n")
     k.add_argument("--slope", type=float, required=True, metavar="S0", help="bed slope (m/m)")
     k.add_argument("--dx", type=float, required=True, help="particle size (m)")
@@ -172,7 +173,7 @@ def _duration(seconds):
 
 
 def check(scene):
-    from .cost import PAIR_FLOAT_SPEEDUP, RATES_MEASURED, estimate
+    from .cost import FED_RATES_MEASURED, PAIR_FLOAT_SPEEDUP, RATES_MEASURED, estimate
     e = estimate(scene)
     print(f"scene            {scene.name} ({scene.path})")
     print(f"effects          {', '.join(scene.effects)}")
@@ -186,9 +187,11 @@ def check(scene):
     print(f"sound speed      {e['c_s']:.4g} m/s")
     print(f"first dt         {e['dt']:.3e} s (Courant), about {e['steps']} steps to {scene.time.end_s} s")
     print(f"memory           about {e['memory_mb']:.1f} MB")
+    how = (f"a channel filling from empty, then full: the fed-channel ladder's rates, {FED_RATES_MEASURED}"
+           if e["model"].startswith("fed") else
+           f"{e['rate_1core'] / 1e6:.3g} M particle-steps/s per core, measured {RATES_MEASURED}")
     print(f"cost             {e['particle_steps']:.3e} particle-steps, about {_duration(e['est_seconds_1core'])} on "
-          f"one core, {_duration(e['est_seconds_2ranks'])} on 2 ranks ({e['rate_1core'] / 1e6:.3g} M particle-steps/s "
-          f"per core, measured {RATES_MEASURED})")
+          f"one core, {_duration(e['est_seconds_2ranks'])} on 2 ranks ({how})")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""The one cost model: what a scene costs to run, from rates the benchmark measured.
+"""The one cost model: what a scene costs to run, from rates the benchmark and the fed-channel ladder measured.
 
 ``mpisph check`` prints :func:`estimate` of a scene; ``mpisph design``
 prices its 400 m and 1500 m channels by building the channel scene it would
@@ -9,6 +9,12 @@ The rates are particle-steps per second on one core, measured by
 gives the run, its date and machine).  The machines are shared and noisy
 (+-25 % between runs); the figures here are that run's.  Between measured
 h/dx the rate scales as (h_ref / h)^2, the pair count's dependence.
+
+A channel fed from empty (a scene with an inflow) is priced instead from
+the runs of the fed-channel ladder, where its kernel and h/dx were fitted
+(:func:`fed_channel_seconds`): a filling phase and a full phase, each step a
+fixed cost plus a cost per particle.  Its 1-core figure is then the 2-rank
+one times SPEEDUP_2RANKS.
 """
 import math
 
@@ -28,6 +34,34 @@ RATES_MEASURED = "2026-12-23 (issue 30), AMD EPYC (docs/log/performance.md)"
 #   scripts/bench/bench.py --h-over-dx 1.5 1.2 --configs 1x1 2x1 --float32
 # (docs/bench_2026-12-23.txt, both h and layouts together)
 PAIR_FLOAT_SPEEDUP = {"float64": 1.0, "float32": 1.14}
+
+
+# Fed channels (a scene with an inflow) on 2 ranks x 1 thread: seconds per step = t0 + N / R, fitted by
+# least squares on every progress interval of the fed-channel ladder's runs (scripts/bench/channel_ladder.py
+# fit; docs/log/accuracy_cost.md, "Fed channels"), float32 pair loop, Courant 0.3: (kernel, h/dx) -> (t0, R).
+FED_RATES_2RANKS = {("gaussian", 1.5): (0.036e-3, 1.495e6), ("wendland_c2", 1.5): (0.558e-3, 2.757e6),
+                    ("wendland_c2", 2.0): (0.0, 1.534e6)}
+FED_RATES_MEASURED = "fitted 2026-12-25 on six 400 m channels, AMD EPYC (docs/log/accuracy_cost.md)"
+
+
+def fed_channel_seconds(scene, n_full, steps, dt):
+    """2-rank wall seconds of a channel that fills from empty: N grows linearly
+    from 0 to ``n_full`` while the front runs from the inlet to the outlet at
+    the inflow's speed, then stays; each step costs t0 + N / R
+    (:data:`FED_RATES_2RANKS`; None where the kernel and h/dx were not fitted)."""
+    p = scene.particles
+    fit = FED_RATES_2RANKS.get((p.kernel, p.h_over_dx))
+    if fit is None:
+        return None
+    t0, rate = fit
+    # the fit is of float32 pair loops; another arithmetic's step costs in proportion to its bench rate
+    scale = PAIR_FLOAT_SPEEDUP["float32"] / PAIR_FLOAT_SPEEDUP[p.pair_float]
+    length = min(scene.outflow.x_m, scene.domain.x_max_m) - scene.inflow.x_m
+    fill_s = length / (scene.inflow.discharge_m2s / scene.inflow.depth_m)
+    end_s = scene.time.end_s
+    filled = min(1.0, fill_s / end_s) if end_s > 0 else 1.0
+    particle_steps = n_full * steps * (1.0 - 0.5 * filled)          # the mean of the ramp, then full
+    return (steps * t0 + particle_steps / rate) * scale
 
 
 def rate_1core(kernel, h_over_dx):
@@ -55,6 +89,12 @@ def estimate(scene):
     rate = rate_1core(p.kernel, p.h_over_dx) * PAIR_FLOAT_SPEEDUP[p.pair_float]
     # the rates are of RK3 steps (3 force evaluations); another integrator's step costs in proportion
     seconds = float(n_fluid) * steps / rate * len(STAGE_WEIGHTS[scene.time.integrator]) / len(STAGE_WEIGHTS["rk3"])
+    seconds_2 = seconds / SPEEDUP_2RANKS
+    fed = fed_channel_seconds(scene, n_fluid, steps, dt) if "inflow" in scene.effects else None
+    if fed is not None:
+        seconds_2 = fed * len(STAGE_WEIGHTS[scene.time.integrator]) / len(STAGE_WEIGHTS["rk3"])
+        seconds = seconds_2 * SPEEDUP_2RANKS
     return dict(n_fluid=int(n_fluid), n_wall=int(n_wall), dx=p.dx_m, h=scene.h, c_s=scene.c_s, dt=dt, steps=steps,
                 memory_mb=(n_fluid * 8 * 20 + n_wall * 8 * 6) / 1e6 * 2.0, particle_steps=float(n_fluid) * steps,
-                rate_1core=rate, est_seconds_1core=seconds, est_seconds_2ranks=seconds / SPEEDUP_2RANKS)
+                rate_1core=rate, est_seconds_1core=seconds, est_seconds_2ranks=seconds_2,
+                model="fed channel (ladder fit)" if fed is not None else "bench rate")

@@ -60,6 +60,7 @@ def cost(d, length_m, st=None, inflow_ratio=1.0):
     ``st`` of :func:`plan`, if given): :func:`mpisph.cost.estimate` of its scene."""
     from .scene import from_dict
     model = dict(kernel=st["kernel"], h_over_dx=st["h_over_dx"]) if st else {}
+    inflow_ratio = st.get("inflow_ratio", inflow_ratio) if st else inflow_ratio
     scene = from_dict(tomllib.loads(scene_body(d, "channel", length_m, inflow_ratio=inflow_ratio, **model)[0]),
                       "<mpisph design>")
     e = estimate(scene)
@@ -305,9 +306,17 @@ class Rung(NamedTuple):
 # D_a 0.068 channel of docs/log/channels.md (float64, its reach's inflow profile). tests/test_design.py holds
 # this table to the CSV.
 LADDER = (
-    Rung("M4L", "gaussian", 1.5, 0.068, -2.01, -1.34, 5.58),
+    Rung("L027_g15", "gaussian", 1.5, 0.2698, -3.23, -2.12, 0.042),
+    Rung("L027_w20", "wendland_c2", 2, 0.2698, -2.72, -2.42, 0.035),
+    Rung("L027_w15", "wendland_c2", 1.5, 0.2698, -6.39, -4.82, 0.035),
+    Rung("L02_g15", "gaussian", 1.5, 0.2001, -5.19, -3.67, 0.107),
+    Rung("L02_w20", "wendland_c2", 2, 0.2001, -5.57, -4.17, 0.076),
+    Rung("L02_w15", "wendland_c2", 1.5, 0.2001, -4.29, -3.19, 0.072),
+    Rung("M4L", "gaussian", 1.5, 0.0683, -2.01, -1.34, 5.584),
 )
-DEFAULT_TOLERANCE_PCT = 2.0
+# the default error in n accepted: the bar the flagship channels are held to (n within 3 %, issue 45) and the
+# fed channels' median bar (docs/log/channels.md)
+DEFAULT_TOLERANCE_PCT = 3.0
 VALIDATED_ALPHA = 0.01              # the alpha every fed channel ran at
 DEFAULT_H_OVER_DX = {"gaussian": H_OVER_DX, "wendland_c2": 2.0}   # Wendland's h = 2 dx: the Gaussian's moment
 WIDTH = 100                         # the plain summary's line length
@@ -319,11 +328,12 @@ def measured_range():
 
 
 def choose(tolerance_pct, kernel=None):
-    """(rung, met): the cheapest rung (by its wall time) whose n and depth are
-    both within ``tolerance_pct`` of the target, of ``kernel`` if given; when
-    none is, the most accurate one and ``met`` False."""
+    """(rung, met): the cheapest rung (by its wall time) whose n is within
+    ``tolerance_pct`` of the target's, of ``kernel`` if given; when none is,
+    the most accurate one and ``met`` False.  (In uniform flow the depth's
+    error is 3/5 of n's, E8.)"""
     pool = [r for r in LADDER if kernel in (None, r.kernel)] or list(LADDER)
-    err = lambda r: max(abs(r.n_err_pct), abs(r.depth_err_pct))           # noqa: E731
+    err = lambda r: abs(r.n_err_pct)                                       # noqa: E731
     ok = [r for r in pool if err(r) <= tolerance_pct]
     if ok:
         return min(ok, key=lambda r: r.wall_h), True
@@ -336,9 +346,11 @@ def nearest(d_a, kernel):
     return min(pool, key=lambda r: abs(math.log(r.d_a / d_a)))
 
 
-def plan(q, n, slope, tolerance_pct=DEFAULT_TOLERANCE_PCT, dx=None, alpha=None, kernel=None, h_over_dx=None):
+def plan(q, n, slope, tolerance_pct=DEFAULT_TOLERANCE_PCT, dx=None, alpha=None, kernel=None, h_over_dx=None,
+         inflow_ratio=0.82):
     """The design and how it was chosen: (d, settings), settings holding the
-    kernel, h/dx, the rung that backs them and whether it meets the tolerance."""
+    kernel, h/dx, the rung that backs them, whether it meets the tolerance,
+    and the inflow depth ratio its channels are priced at."""
     alpha = VALIDATED_ALPHA if alpha is None else alpha
     depth = float(cal.normal_depth(q, n, slope))
     if dx is None:
@@ -351,7 +363,8 @@ def plan(q, n, slope, tolerance_pct=DEFAULT_TOLERANCE_PCT, dx=None, alpha=None, 
         rung, met = nearest(dx / depth, kernel), None
     h_over_dx = h_over_dx or DEFAULT_H_OVER_DX[kernel]
     d = cal.design(q, n, slope, alpha=alpha, dx=dx)
-    return d, dict(kernel=kernel, h_over_dx=h_over_dx, rung=rung, met=met, tolerance=tolerance_pct)
+    return d, dict(kernel=kernel, h_over_dx=h_over_dx, rung=rung, met=met, tolerance=tolerance_pct,
+                   inflow_ratio=inflow_ratio)
 
 
 def regime(froude):
@@ -492,7 +505,8 @@ def write_scene(a, d, st):
 def command(a):
     """``mpisph design``: check the options, plan, print, write the scene."""
     _check_args(a)
-    d, st = plan(a.discharge, a.manning, a.slope, a.tolerance, a.dx, a.alpha, a.kernel, a.h_over_dx)
+    d, st = plan(a.discharge, a.manning, a.slope, a.tolerance, a.dx, a.alpha, a.kernel, a.h_over_dx,
+                 a.inflow_depth_ratio)
     if not (d["c_rough"] > 0 and d["c_rough"] == d["c_rough"]) and a.model == "paper":
         raise DesignError(f"neither the band balance nor E31 gives a positive C_rough for q = {a.discharge}, "
                           f"n = {a.manning}, S0 = {a.slope} at dx = {d['dx']:.3g} m")

@@ -1,11 +1,14 @@
 """Time series of a run's probes and gauges (``probes.h5``, see mpisph/probes.py).
 
-    .venv/bin/python scripts/probes.py RUN/probes.h5 [--png probes.png]
+    .venv/bin/python scripts/probes.py RUN/probes.h5 [--png probes.png] [--csv probes.csv]
 
 Prints, per series, its position, the number of samples, and the mean, min
 and max over the run (NaN samples, a probe out of the water, left out);
 draws the probes' pressure and the gauges' free-surface elevation against
-time.
+time; ``--csv`` writes every series as a table, one row per sample: the
+series (``probes/NAME`` or ``gauges/NAME``), t (s), and its fields (a
+probe's p in Pa, vx and vy in m/s; a gauge's eta in m), blank where a
+series has no such field or a sample is NaN.
 """
 import argparse
 import sys
@@ -37,6 +40,20 @@ def describe(key, s):
     return f"{key:24s} {where}; {len(t)} samples, {span}; {stats}"
 
 
+def write_csv(data, path):
+    """Every series' samples as rows of one table (the module docstring)."""
+    import csv
+    fields = sorted({k for s in data.values() for k, v in s.items()
+                     if k not in ("attrs", "time") and isinstance(v, np.ndarray) and v.shape == s["time"].shape})
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["series", "t_s", *fields])
+        for key, s in data.items():
+            for i, t in enumerate(s["time"]):
+                vals = [s[f][i] if f in s and np.isfinite(s[f][i]) else "" for f in fields]
+                w.writerow([key, f"{t:.6g}", *[f"{v:.8g}" if v != "" else "" for v in vals]])
+
+
 def plot(data, png):
     import matplotlib
     matplotlib.use("Agg")
@@ -63,7 +80,8 @@ def plot(data, png):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("probes")
-    ap.add_argument("--png")
+    ap.add_argument("--png", help="draw the series")
+    ap.add_argument("--csv", help="write every series' samples as a table")
     a = ap.parse_args(argv)
     try:
         data = read(a.probes)
@@ -75,6 +93,9 @@ def main(argv=None):
         return 2
     for key, s in data.items():
         print(describe(key, s))
+    if a.csv:
+        write_csv(data, a.csv)
+        print(f"wrote {a.csv}")
     if a.png:
         plot(data, a.png)
         print(f"wrote {a.png}")

@@ -1,7 +1,7 @@
 """Longitudinal profile of a channel run as an engineer reads it (like HEC-RAS's profile plot and table).
 
     .venv/bin/python scripts/profiles.py RUN/profiles.h5 [--window T0 T1] [--png profile.png] [--csv stations.csv]
-        [--times 10 20 30] [--target-depth H] [--target-n N]
+        [--times 10 20 30] [--target-depth H] [--target-n N] [--reach X_A X_B]
 
 Reads ``profiles.h5`` (through mpisph.channel.read; the tables are mpisph.channel's).  Over the records with T0 <= t <= T1
 (default: the last quarter of the run), per station: the time mean and the
@@ -25,7 +25,8 @@ the depth of 1D gradually varied flow with that Manning n from the first
 wet station's depth, what a fed channel should follow), the velocity with
 its band and q on a second axis, and Fr with its band and Fr = 1 (and
 beta on a second axis where the file has it).
-``--csv`` writes the station table.  Stations dry throughout the window are
+``--csv`` writes the station table; ``--reach X_A X_B`` prints the mean depth
+and q over that reach against ``--target-depth`` and the inflow's q.  Stations dry throughout the window are
 left out of the table and blank in the figure.
 """
 import argparse
@@ -116,6 +117,23 @@ def target_profile(d, tab, n):
     return normal_depth_profile(q, n, math.tan(theta), x, tab["depth_m"][0], gravity(d), theta)
 
 
+def reach_line(d, tab, x_a, x_b, target_depth=None):
+    """Mean depth and q over the stations in [x_a, x_b), against the target's
+    normal depth (if given) and the inflow's q (if the scene has an inflow)."""
+    sel = (tab["x_m"] >= x_a) & (tab["x_m"] < x_b)
+    if not sel.any():
+        return f"over {x_a:g}-{x_b:g} m: no wet station"
+    h, q = float(np.mean(tab["depth_m"][sel])), float(np.mean(tab["q_m2_s"][sel]))
+    out = f"over {x_a:g}-{x_b:g} m: depth {h:.4g} m"
+    if target_depth:
+        out += f" ({100 * (h / target_depth - 1):+.2f} % of the target's {target_depth:.4g} m)"
+    out += f", q {q:.4g} m^2/s"
+    q_in = d["scene"].get("inflow", {}).get("discharge_m2s") if "inflow" in d["scene"].get("effects", []) else None
+    if q_in:
+        out += f" ({100 * (q / q_in - 1):+.2f} % of the inflow's {q_in:g})"
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("profiles")
@@ -125,6 +143,8 @@ def main(argv=None):
     ap.add_argument("--target-depth", type=float, metavar="H", help="draw this normal depth (m) on the depth panel")
     ap.add_argument("--target-n", type=float, metavar="N",
                     help="draw the 1D gradually-varied-flow depth for this Manning n on the depth panel")
+    ap.add_argument("--reach", type=float, nargs=2, metavar=("X_A", "X_B"),
+                    help="also print the mean depth and q over [X_A, X_B) against --target-depth and the inflow's q")
     ap.add_argument("--png"), ap.add_argument("--csv")
     a = ap.parse_args(argv)
     try:
@@ -139,6 +159,8 @@ def main(argv=None):
     if wet:
         print(f"over the wet stations: depth {np.mean(tab['depth_m']):.4g} m, V {np.mean(tab['velocity_m_s']):.4g} m/s, "
               f"q {np.mean(tab['q_m2_s']):.4g} m^2/s, Fr {np.mean(tab['froude']):.3g}")
+    if a.reach:
+        print(reach_line(d, tab, *a.reach, a.target_depth))
     if a.csv:
         write_csv(tab, a.csv)
         print(f"wrote {a.csv}")

@@ -21,7 +21,7 @@ from mpisph.analysis import AnalysisError, analyse, plot, text  # noqa: E402
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("profiles")
     ap.add_argument("--window", type=float, default=0.25, help="last fraction of the records to use")
     ap.add_argument("--tol-time", type=float, default=0.02, help="allowed relative range in time")

@@ -184,18 +184,17 @@ def test_design_never_leaves_the_ladder_without_saying_so():
 
 
 def test_design_picks_the_cheapest_rung_within_the_tolerance():
-    """The rung design picks is within --tolerance in n and depth, and no
-    cheaper measured rung is; a tolerance no rung meets picks the most
-    accurate one and says so."""
+    """The rung design picks is within --tolerance in n, and no cheaper
+    measured rung is; a tolerance no rung meets picks the most accurate one
+    and says so."""
     from mpisph import design as des
     for tol in (1.0, 2.0, 3.0, 5.0):
         rung, met = des.choose(tol)
         if met:
-            assert max(abs(rung.n_err_pct), abs(rung.depth_err_pct)) <= tol
-            assert not any(max(abs(r.n_err_pct), abs(r.depth_err_pct)) <= tol and r.wall_h < rung.wall_h
-                           for r in des.LADDER)
+            assert abs(rung.n_err_pct) <= tol
+            assert not any(abs(r.n_err_pct) <= tol and r.wall_h < rung.wall_h for r in des.LADDER)
     rung, met = des.choose(0.01)
-    assert not met and rung == min(des.LADDER, key=lambda r: max(abs(r.n_err_pct), abs(r.depth_err_pct)))
+    assert not met and rung == min(des.LADDER, key=lambda r: abs(r.n_err_pct))
     r = cli(["design", "--discharge", 7.26, "--manning", 0.026, "--slope", 0.01, "--tolerance", 0.01])
     assert "no measured rung is within 0.01 %" in flat(r.stdout)
     d, st = des.plan(7.26, 0.026, 0.01, 3.0)

@@ -122,6 +122,20 @@ def test_probes_script_prints_and_draws(short_runs, tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "probes/mid" in r.stdout and "gauges/side" in r.stdout and png.stat().st_size > 10_000
+    # --csv: every sample of every series, the same numbers as the file holds
+    import csv
+    from mpisph import readers
+    table = tmp_path / "p.csv"
+    r = subprocess.run([sys.executable, ROOT / "scripts" / "probes.py", short_runs["one"] / "probes.h5", "--csv",
+                        table], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(table)))
+    data = readers.probes(short_runs["one"] / "probes.h5")
+    assert len(rows) == sum(len(s["time"]) for s in data.values())
+    mid = [row for row in rows if row["series"] == "probes/mid"]
+    p = data["probes/mid"]["p"]
+    assert len(mid) == len(p) and all((row["p"] == "") == bool(np.isnan(v)) for row, v in zip(mid, p))
+    assert all(float(row["p"]) == pytest.approx(v, rel=1e-7) for row, v in zip(mid, p) if row["p"])
     r = subprocess.run([sys.executable, ROOT / "scripts" / "probes.py", tmp_path / "missing.h5"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "missing.h5" in r.stderr and "Traceback" not in r.stderr

@@ -419,7 +419,7 @@ def markdown(rows):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--ladders", nargs="+", default=["dam_break", "still_water", "options"],
                     choices=["dam_break", "still_water", "options", "reach", "steps", "integrator",
                              "pair_float"])

@@ -58,7 +58,14 @@ RUNGS = [(0.27, "g15"), (0.27, "w20"), (0.27, "w15"), (0.2, "g15"), (0.2, "w20")
          (0.14, "g15"), (0.14, "w20"), (0.1, "g15"), (0.1, "w20"), (0.07, "w20")]
 OUT = ROOT / "runs" / "ladder"
 COLUMNS = ["kernel", "h_over_dx", "dx_m", "d_a", "n_target", "n", "depth_target_m", "depth_m", "wave_pct",
-           "uniform_from_m", "ranks", "wall_h", "check_h", "drift_pct", "window_s", "name"]
+           "uniform_from_m", "ranks", "wall_h", "check_h", "drift_pct", "window_s", "name", "note"]
+# The Gaussian rung at D_a 0.068 is M4L (docs/log/channels.md, read the same way on 2026-12-23): float64 pair
+# loop, fed with its reach's velocity profile; 20 102 s on 2 ranks against check's 3.09 h; its wave amplitude and
+# development station were not read in this way (its state is not in this checkout)
+M4L = dict(kernel="gaussian", h_over_dx=1.5, dx_m=0.1, d_a=0.0683, n_target=0.026, n=round(0.026 * (1 - 0.0201), 6),
+           depth_target_m=1.464, depth_m=round(1.46402 * (1 - 0.0134), 4), wave_pct="", uniform_from_m="", ranks=2,
+           wall_h=5.584, check_h=3.09, drift_pct=0.45, window_s="129-169", name="M4L",
+           note="docs/log/channels.md: float64, profile inflow")
 
 
 def depth_target():
@@ -200,11 +207,12 @@ def reading(name):
                 wave_pct=round(100 * wave, 2), uniform_from_m=uniform_from(tab, r["n_e8"], slope, REACH[1]),
                 ranks=2, wall_h=round(wall_hours(name), 3), check_h=round(check_hours(name), 3),
                 drift_pct=round(100 * (tr[-1] / tr[0] - 1), 2) if len(tr) > 1 else math.nan,
-                window_s=f"{w[0]:.0f}-{w[1]:.0f}", name=name)
+                window_s=f"{w[0]:.0f}-{w[1]:.0f}", name=name, note="")
 
 
 def read_all(csv_path, png_path):
     rows = [reading(name) for name, *_ in rungs() if (OUT / name / "ladder_done").exists()]
+    rows.append(dict(M4L))
     if csv_path:
         with open(csv_path, "w", newline="") as f:
             wr = csv.DictWriter(f, fieldnames=COLUMNS)
@@ -216,7 +224,7 @@ def read_all(csv_path, png_path):
     for r in rows:
         print(f"| {r['name']} | {r['kernel']} {r['h_over_dx']:g} | {r['dx_m']:g} | {r['d_a']:.3g} | "
               f"{100 * (r['n'] / N - 1):+.2f} % | {100 * (r['depth_m'] / r['depth_target_m'] - 1):+.2f} % | "
-              f"{r['drift_pct']:+.2f} % | {r['wave_pct']:.2f} % | {r['uniform_from_m']:g} m | "
+              f"{r['drift_pct']:+.2f} % | {r['wave_pct'] or '–'} % | {r['uniform_from_m'] or '–'} m | "
               f"{r['wall_h']:.3g} | {r['check_h']:.3g} |")
     if png_path and rows:
         figure(rows, png_path)
@@ -279,7 +287,8 @@ def intervals(name):
 
 def fit():
     """Per kernel setting, the least-squares line seconds-per-step = t0 + N / R
-    over every interval of its finished rungs (2 ranks x 1 thread)."""
+    over every interval of its finished rungs (2 ranks x 1 thread); t0 >= 0
+    (where the free line crosses below zero, the line through the origin)."""
     rows = {}
     for name, d_a, kernel, hdx, dx in rungs():
         if (OUT / name / "ladder_done").exists():
@@ -288,6 +297,8 @@ def fit():
         n, sec = np.array(pts).T
         a = np.vstack([np.ones_like(n), n]).T
         (t0, inv_r), *_ = np.linalg.lstsq(a, sec, rcond=None)
+        if t0 < 0:                      # a step costs no less than nothing: the line through the origin
+            t0, inv_r = 0.0, float(np.dot(n, sec) / np.dot(n, n))
         resid = sec - (t0 + inv_r * n)
         print(f"{kernel} h = {hdx:g} dx: t0 = {t0 * 1e3:.3f} ms per step, R = {1 / inv_r / 1e6:.3f} M particle-steps/s "
               f"on 2 ranks ({len(n)} intervals, N {n.min():.0f}-{n.max():.0f}, rms {np.sqrt(np.mean(resid ** 2)) * 1e3:.3f} ms)")

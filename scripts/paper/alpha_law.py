@@ -206,7 +206,7 @@ def plot(rows, png):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("runs", nargs="+", help="run folders of scripts/paper/table1.py")
     ap.add_argument("--csv"), ap.add_argument("--md"), ap.add_argument("--png")
     ap.add_argument("--layers", nargs=2, type=float, metavar=("X0", "X1"),
