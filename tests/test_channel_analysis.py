@@ -100,7 +100,7 @@ def test_layer_profile_and_row_speeds_of_a_reach(tmp_path):
     assert r.returncode == 0, r.stderr
     from mpisph.scene import load
     sc = load(tmp_path / "c.toml")
-    rows = round(float(cal.normal_depth(1, 0.02, S0)) / 0.1)
+    rows = round(0.82 * float(cal.normal_depth(1, 0.02, S0)) / 0.1)      # design feeds at 0.82 H by default
     assert sc.inflow.row_speeds_m_s == pytest.approx(row_speeds(z, u, rows, 0.1))
     bad = cli(["design", "--discharge", 1, "--manning", 0.02, "--slope", 0.01, "--dx", 0.1, "--scene-kind", "channel",
                "--inflow-profile", tmp_path / "none", "--write-scene", tmp_path / "d.toml"])

@@ -9,7 +9,8 @@ from conftest import ROOT
 LIMIT = 60
 # (file, function): still over LIMIT lines, to be cut (docs/architecture.md)
 STILL_LONG = set()                 # none left (2026-12-20: wall_forces was the last)
-SCRIPT_IMPORTS = set()             # none left (2026-12-20: the row reaches are mpisph.paper_reach)
+# the flagship runs use the fed-channel ladder's runner and reading (2026-12-25)
+SCRIPT_IMPORTS = {("flagship", "channel_ladder")}
 
 
 def long_functions():
