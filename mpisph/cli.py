@@ -15,7 +15,6 @@ import os
 import shutil
 import sys
 import time
-from pathlib import Path
 
 from . import __version__
 from .launch import warn_crowding

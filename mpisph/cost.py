@@ -44,7 +44,7 @@ FED_RATES_2RANKS = {("gaussian", 1.5): (0.036e-3, 1.495e6), ("wendland_c2", 1.5)
 FED_RATES_MEASURED = "fitted 2026-12-25 on six 400 m channels, AMD EPYC (docs/log/accuracy_cost.md)"
 
 
-def fed_channel_seconds(scene, n_full, steps, dt):
+def fed_channel_seconds(scene, n_full, steps):
     """2-rank wall seconds of a channel that fills from empty: N grows linearly
     from 0 to ``n_full`` while the front runs from the inlet to the outlet at
     the inflow's speed, then stays; each step costs t0 + N / R
@@ -90,7 +90,7 @@ def estimate(scene):
     # the rates are of RK3 steps (3 force evaluations); another integrator's step costs in proportion
     seconds = float(n_fluid) * steps / rate * len(STAGE_WEIGHTS[scene.time.integrator]) / len(STAGE_WEIGHTS["rk3"])
     seconds_2 = seconds / SPEEDUP_2RANKS
-    fed = fed_channel_seconds(scene, n_fluid, steps, dt) if "inflow" in scene.effects else None
+    fed = fed_channel_seconds(scene, n_fluid, steps) if "inflow" in scene.effects else None
     if fed is not None:
         seconds_2 = fed * len(STAGE_WEIGHTS[scene.time.integrator]) / len(STAGE_WEIGHTS["rk3"])
         seconds = seconds_2 * SPEEDUP_2RANKS

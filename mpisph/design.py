@@ -47,11 +47,6 @@ CHANNEL_READINGS = ("within 0.5 % of n from 30-50 m below the inlet at D_a 0.27 
                     "within 0.8 % from about 110 m at D_a 0.2, and at D_a 0.1 within 0.5 % over 100-270 m as "
                     "a 40 s mean, with long waves of 8-12 % in depth passing; at D_a 0.068 2.0 % low over "
                     "100-370 m of a 400 m channel as a 40 s mean at 170 s, its velocity profile still settling")
-# the smallest D_a = dx/H at which a fed channel of the default model has been read (M4L, docs/log/channels.md)
-CHANNEL_MEASURED_D_A_MIN = 0.068
-# the fed channels' measured wall time over mpisph.cost's estimate at its 2026-12-23 rates (docs/performance.md)
-CHANNEL_COST_RATIO = ("fed channels on 2 ranks alone took 0.8 (D_a 0.2) to 1.1-1.7 (D_a 0.07-0.1, full of water) "
-                      "times this, in float64")
 
 
 def cost(d, length_m, st=None, inflow_ratio=1.0):
@@ -75,9 +70,11 @@ def source(d):
     return "E31"
 
 
-def warnings(d, model="paper"):
-    """The design's warnings; those about C_rough only for the paper's wall."""
-    out = _c_rough_warnings(d) if model == "paper" else []
+def paper_warnings(d):
+    """The warnings about the paper's wall: its C_rough (where it comes from
+    and how far it reaches) and the E30 similarity number it was calibrated
+    at; the plain summary adds them for ``--model paper``."""
+    out = _c_rough_warnings(d)
     lo, hi = SIMILARITY_OK
     s = d["similarity"]
     if not lo <= s <= hi:
@@ -85,13 +82,6 @@ def warnings(d, model="paper"):
             "too viscous-smooth (the velocity profile is steeper than the log law)"
         out.append(f"E30 similarity number C_alpha D_a / kappa = {s:.2f} is far from 1: {kind}; "
                    f"dx = {cal.dx_for_similarity(d['depth'], d['alpha']):.3g} m brings it to 1 at alpha = {d['alpha']:g}")
-    if d["d_a"] < CHANNEL_MEASURED_D_A_MIN:
-        out.append(f"D_a = {d['d_a']:.3g}: no fed channel has been read below D_a {CHANNEL_MEASURED_D_A_MIN:g}, "
-                   f"where one read n 2.0 % low, and the error grew as D_a fell (docs/log/channels.md): "
-                   f"read n in your channel only where beta has stopped falling (scripts/channel_windows.py)")
-    if d["froude"] < 1.0:
-        out.append(f"subcritical flow (Froude {d['froude']:.2f}): use the controlled-velocity zone at the "
-                   f"inlet (inflow.controlled_zone_dx = 10) and mind the downstream control")
     return out
 
 
@@ -152,10 +142,7 @@ def report(d, lengths=(400.0, 1500.0), model="manning", st=None):
         c = cost(d, length, st)
         lines.append(f"cost {length:6.0f} m  {c['particles']:.3g} particles, {c['t_end']:.0f} s simulated "
                      f"(2 L/V), {c['steps']:.3g} steps: about {c['hours']:.3g} h on 1 core, "
-                     f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same; "
-                     f"{CHANNEL_COST_RATIO})")
-    w = warnings(d, model)
-    lines += [f"warning        {x}" for x in w] or ["warnings       none"]
+                     f"{c['hours_2ranks']:.3g} h on 2 ranks (mpisph check of the channel scene says the same)")
     return "\n".join(lines)
 
 
@@ -238,7 +225,7 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 def _medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning,
                   top_m):
     """[domain] (its top at ``top_m``), [particles], [physics] and [walls] of a designed scene."""
-    dx, depth = d["dx"], d["depth"]
+    dx = d["dx"]
     theta = math.atan(d["slope"])
     gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
     return [
@@ -403,7 +390,7 @@ def plain_warnings(d, st, model):
         out.append("roll waves are physical here: read n and depth as 40 s means over 200 m or more "
                    "(scripts/channel_windows.py)")
     if model == "paper":
-        out += warnings(d, model)
+        out += paper_warnings(d)
     return out
 
 

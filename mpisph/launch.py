@@ -8,6 +8,7 @@ MPICH-built mpi4py.  Scripts and tests that start ranks take the launcher
 from here: the venv's one when the running Python is the venv's, else
 ``mpiexec`` from PATH.
 """
+import os
 import sys
 from pathlib import Path
 
@@ -35,7 +36,6 @@ def warn_crowding(comm):
 
 def in_mpi_job():
     """Whether this process was started by an MPI launcher (MPICH's or OpenMPI's)."""
-    import os
     return any(k in os.environ for k in ("PMI_RANK", "PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK"))
 
 
@@ -45,7 +45,6 @@ def launch_command(ranks, argv, cores=None):
     ``-m mpi4py`` (an exception on one rank stops all) and, unless set,
     NUMBA_NUM_THREADS = cores // ranks (at least 1), UCX_TLS and HYDRA_LAUNCHER
     as the tests use them (docs/platform.md)."""
-    import os
     cores = cores or len(os.sched_getaffinity(0))
     env = dict(os.environ)
     env.setdefault("NUMBA_NUM_THREADS", str(max(1, cores // ranks)))

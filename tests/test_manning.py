@@ -6,7 +6,6 @@ import math
 import numpy as np
 import pytest
 
-from mpisph.effects import manning as mp
 from mpisph.effects.manning import bed_segments
 from mpisph.kernels import bed as kbed
 from mpisph.kernels import grid as kgrid

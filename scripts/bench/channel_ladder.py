@@ -104,12 +104,13 @@ def design(only):
         print(f"{name}: dx {dx:g} m, {kernel} h = {hdx:g} dx; {check_hours(name):.3g} h on 2 ranks (check)")
 
 
-def check_hours(name):
+def check_hours(name, out=None):
     """mpisph check's price on 2 ranks (h), from the line it printed before the run."""
-    for line in (OUT / f"{name}.check").read_text().splitlines():
+    out = out or OUT
+    for line in (out / f"{name}.check").read_text().splitlines():
         if line.startswith("cost") and "on 2 ranks" in line:
             return _hours(line.split("on 2 ranks")[0].rsplit(",", 1)[-1])
-    raise SystemExit(f"{OUT / name}.check: no price on 2 ranks in mpisph check's output")
+    raise SystemExit(f"{out / name}.check: no price on 2 ranks in mpisph check's output")
 
 
 def _hours(text):
@@ -127,41 +128,44 @@ def _on_term(signum, frame):
         os.killpg(STOP["child"].pid, signal.SIGTERM)
 
 
-def run(only, code):
+def run(names, code, out=None):
+    """Run the scenes ``out/NAME.toml`` of ``names`` in turn (module docstring; ``out`` default OUT)."""
     signal.signal(signal.SIGTERM, _on_term)
     env = dict(os.environ, NUMBA_NUM_THREADS="1", UCX_TLS=os.environ.get("UCX_TLS", "tcp,sm,self"),
                HYDRA_LAUNCHER="fork")
     if code:
         env["PYTHONPATH"] = str(Path(code).resolve())
-    for name, *_ in rungs(only):
+    out = out or OUT
+    for name in names:
         if STOP["now"]:
             break
-        folder = OUT / name
+        folder = out / name
         if (folder / "ladder_done").exists():
             continue
         go_on = folder.is_dir() and any(folder.glob("checkpoint_*.h5"))
         cmd = [str(ROOT / ".venv" / "bin" / "mpiexec"), "-n", "2", python(), "-m", "mpi4py", "-m", "mpisph",
-               "run", str(OUT / f"{name}.toml"), "--checkpoint-wall", "900"]
+               "run", str(out / f"{name}.toml"), "--checkpoint-wall", "900"]
         cmd += ["--restart", str(folder)] if go_on else ["--force", "--out", str(folder)]
         t0, stamp = time.perf_counter(), time.strftime("%Y-%m-%d %H:%M:%S")
-        with open(OUT / f"{name}.log", "a") as log:
+        with open(out / f"{name}.log", "a") as log:
             # the working folder is the code's: `python -m` puts it first on sys.path, before PYTHONPATH
             STOP["child"] = subprocess.Popen(cmd, cwd=code or ROOT, env=env, stdout=log, stderr=subprocess.STDOUT,
                                              start_new_session=True)
             rc = STOP["child"].wait()
         STOP["child"] = None
         wall = time.perf_counter() - t0
-        with open(OUT / f"{name}.segments", "a") as seg:
+        with open(out / f"{name}.segments", "a") as seg:
             seg.write(json.dumps(dict(start=stamp, wall_s=round(wall, 1), rc=rc, restart=go_on,
                                       code=code or str(ROOT))) + "\n")
         if rc == 0 and not STOP["now"]:
             (folder / "ladder_done").write_text(f"{wall:.1f}\n")
         elif rc != 0 and not STOP["now"]:
-            print(f"{name}: mpiexec exited {rc}; see {OUT / name}.log", file=sys.stderr)
+            print(f"{name}: mpiexec exited {rc}; see {out / name}.log", file=sys.stderr)
 
 
-def wall_hours(name):
-    return sum(json.loads(s)["wall_s"] for s in (OUT / f"{name}.segments").read_text().splitlines()) / 3600.0
+def wall_hours(name, out=None):
+    segments = ((out or OUT) / f"{name}.segments").read_text().splitlines()
+    return sum(json.loads(s)["wall_s"] for s in segments) / 3600.0
 
 
 def bin_series(d, x_a, x_b, t0, t1):
@@ -315,7 +319,7 @@ def main(argv=None):
     if a.what == "design":
         design(a.only)
     elif a.what == "run":
-        run(a.only, a.code)
+        run([name for name, *_ in rungs(a.only)], a.code)
     elif a.what == "fit":
         fit()
     else:

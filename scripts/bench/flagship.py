@@ -75,10 +75,7 @@ def design(only):
 
 def run(only, code):
     """The cases, one after the other, with channel_ladder.py's runner."""
-    cl.OUT = OUT
-    names = [c.name for c in cases(only)]
-    cl.rungs = lambda only=None: [(name, None, None, None, None) for name in names if not only or name in only]
-    cl.run(None, code)
+    cl.run([c.name for c in cases(only)], code, out=OUT)
 
 
 def reading(c):
@@ -96,10 +93,9 @@ def reading(c):
     wave = float(np.median(0.5 * (np.nanmax(series, 0) - np.nanmin(series, 0)))) / r["depth"]
     sc = d["scene"]["particles"]
     target = float(cal.normal_depth(c.q, c.n, SLOPE))
-    cl.OUT = OUT
     return dict(case=c.name, length_m=c.length_m, dx_m=sc["dx_m"], d_a=round(sc["dx_m"] / target, 4),
                 kernel=sc.get("kernel", "gaussian"), h_over_dx=sc["h_over_dx"], bed="manning", ranks=2,
-                wall_h=round(cl.wall_hours(c.name), 3), check_h=round(cl.check_hours(c.name), 3),
+                wall_h=round(cl.wall_hours(c.name, OUT), 3), check_h=round(cl.check_hours(c.name, OUT), 3),
                 depth_target_m=round(target, 4), depth_m=round(r["depth"], 4), n_target=c.n, n=round(r["n_e8"], 6),
                 uniform_from_m=cl.uniform_from(tab, r["n_e8"], slope, x_end), wave_pct=round(100 * wave, 2),
                 window_s=f"{w[0]:.0f}-{w[1]:.0f}", paper_depth_m=c.paper_depth_m,
