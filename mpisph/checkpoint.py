@@ -203,9 +203,14 @@ def incompatible(resolved_ck, scene):
         if any(k == m or (m.endswith(".") and k.startswith(m)) for m in MAY_CHANGE):
             continue
         then = resolved_ck.get(k, default.get(k))
-        if then != now.get(k):
+        if then != now.get(k) and not (_unset(then) and _unset(now.get(k))):
             out.append((k, resolved_ck.get(k), now.get(k)))
     return out
+
+
+def _unset(v):
+    """NaN: the default of a key that is not given (physics.slope, outflow.level_m)."""
+    return isinstance(v, float) and v != v
 
 
 def find(folder, scene):

@@ -40,6 +40,12 @@ CFL = 0.3
 # float64): the ladder of docs/log/accuracy_cost.md found float32 within the noise of every measure
 PAIR_FLOAT = "float32"
 SPEED_MARGIN = 1.3                  # V_max = 1.3 V sets c_s
+# A subcritical channel (Froude < 1) is written with the subcritical inlet (q only) and an outlet holding the
+# normal depth in a buffer of STAGE_BUFFER_SUPPORTS kernel supports (effects.inflow, effects.outflow).  Its
+# fastest signal is the gravity wave V + sqrt(g H), not V: the sound speed is set by
+# SIGNAL_MARGIN x (V + sqrt(g H)) where that exceeds SPEED_MARGIN x V (docs/rivers.md, the sound-speed ladder).
+STAGE_BUFFER_SUPPORTS = 2
+SIGNAL_MARGIN = 1.0
 
 
 # What the fed channels of docs/log/channels.md showed (2026-12-20/23), printed with every design
@@ -189,6 +195,10 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
     rows_in = max(1, round(inflow_ratio * depth / dx))
     u_in = d["q"] / (rows_in * dx) * (max(row_speeds) / (sum(row_speeds) / len(row_speeds)) if row_speeds else 1.0)
     v_max = SPEED_MARGIN * (v if periodic else max(v, u_in))
+    subcritical = not periodic and d["froude"] < 1.0
+    if subcritical:
+        v_max = max(v_max, SIGNAL_MARGIN * (v + math.sqrt(9.81 * depth)))
+        outflow_buffer_m = outflow_buffer_m or STAGE_BUFFER_SUPPORTS * support_of(kernel, h_over_dx, dx)
     if length_m is None:
         length_m = max(10.0, 4.0 * depth) if periodic else 400.0
     length_m = max(1, round(length_m / dx)) * dx
@@ -212,7 +222,8 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
         "",
         *_medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning,
                        top_m=max(2.5, inflow_ratio + 1.0) * d["depth"] + 1.0),
-        *(_fill_lines(d, length_m) if periodic else _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m)),
+        *(_fill_lines(d, length_m) if periodic else
+          _feed_lines(d, length_m, rows_in, row_speeds, outflow_buffer_m, subcritical, manning)),
         *_record_lines(name, periodic, length_m, end_s),
     ]
     if reinit_every_s > 0:
@@ -255,12 +266,28 @@ def _fill_lines(d, length_m):
             f"y_max_m = {top:.6g}", f"vx_m_s = {d['velocity']:.4g}", ""]
 
 
-def _feed_lines(d, length_m, rows_in, row_speeds, buffer_m=0.0):
-    """A channel's [inflow] (rows_in rows, the row speeds if given) and [outflow] (its buffer if > 0)."""
-    return ["[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * d['dx']:.6g}",
+def _feed_lines(d, length_m, rows_in, row_speeds, buffer_m=0.0, subcritical=False, manning=True):
+    """A channel's [inflow] (rows_in rows, the row speeds if given) and [outflow] (its buffer if > 0).
+    A subcritical channel: the subcritical inlet, starting at rows_in rows, the channel full at that depth
+    and moving at the inlet's speed, and the outlet holding the normal depth (the Manning bed's for the
+    q arriving; on the paper's wall, the design's normal depth as a fixed level)."""
+    dx = d["dx"]
+    start = ["[[fluid]]", "x_min_m = 0.0", f"x_max_m = {length_m:g}", f"y_min_m = {0.5 * dx:.6g}",
+             f"y_max_m = {0.5 * dx + rows_in * dx:.6g}", f"vx_m_s = {d['q'] / (rows_in * dx):.4g}", ""]
+    return [*(start if subcritical else []),
+            "[inflow]", "x_m = 0.0", f"discharge_m2s = {d['q']:g}", f"depth_m = {rows_in * dx:.6g}",
             "bed_y_m = 0.0", f"controlled_zone_dx = {10 if d['froude'] < 1 else 0}",
+            *(['control = "subcritical"'] if subcritical else []),
             *([f"row_speeds_m_s = [{', '.join(f'{v:g}' for v in row_speeds)}]"] if row_speeds else []), "",
-            "[outflow]", f"x_m = {length_m:g}", *([f"buffer_m = {buffer_m:.6g}"] if buffer_m > 0 else []), ""]
+            "[outflow]", f"x_m = {length_m:g}", *([f"buffer_m = {buffer_m:.6g}"] if buffer_m > 0 else []),
+            *((['stage = "normal"'] if manning else ['stage = "level"', f"level_m = {d['depth']:.6g}"])
+              if subcritical else []), ""]
+
+
+def support_of(kernel, h_over_dx, dx):
+    """The kernel support (m) of ``kernel`` at h = h_over_dx dx."""
+    from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
+    return SUPPORT_OVER_H[KERNELS[kernel]] * h_over_dx * dx
 
 
 def _record_lines(name, periodic, length_m, end_s):
@@ -384,8 +411,9 @@ def plain_warnings(d, st, model):
         out.append(f"alpha {d['alpha']:g}: the fed channels were validated at alpha {VALIDATED_ALPHA:g} only; "
                    f"omit --alpha")
     if d["froude"] < 1.0:
-        out.append("subcritical: the outlet is a free overfall, so the water draws down towards critical "
-                   "depth near it; read n well upstream")
+        out.append("subcritical: the scene's inlet sets q only and its outlet holds the normal depth "
+                   "(outflow.stage = \"normal\"); set outflow.stage = \"level\" or a rating curve for the "
+                   "control you have downstream")
     elif d["froude"] >= 1.5:
         out.append("roll waves are physical here: read n and depth as 40 s means over 200 m or more "
                    "(scripts/channel_windows.py)")

@@ -49,7 +49,12 @@ import numpy as np
 
 from .output import _attr, use_mpio
 
-IMPULSES = {"friction_impulse_x_N_s_m": "friction_x", "wall_impulse_x_N_s_m": "lennard_jones_x"}
+# counters recorded with every record, where the run has them: counter -> (dataset, units)
+RECORDED = {"friction_impulse_x_N_s_m": ("impulse/friction_x", "N s/m"),
+            "wall_impulse_x_N_s_m": ("impulse/lennard_jones_x", "N s/m"),
+            "fluid_mass_kg": ("balance/fluid_mass", "kg/m"), "injected_mass_kg": ("balance/injected_mass", "kg/m"),
+            "left_mass_kg": ("balance/left_mass", "kg/m"), "inlet_q_m2s": ("balance/inlet_q", "m^2/s"),
+            "outlet_level_m": ("balance/outlet_level", "m"), "outlet_q_m2s": ("balance/outlet_q", "m^2/s")}
 FIELDS = {"depth": "m", "velocity": "m/s", "discharge": "m^2/s", "momentum": "kg/(s m)",
           "density": "kg/m^3", "surface": "m", "froude": "1", "beta": "1"}
 N_SUMS = 5                  # per station: sum(m / rho), sum(m), sum(m vx), sum(m vx / rho), sum(m vx^2)
@@ -58,9 +63,9 @@ N_SUMS = 5                  # per station: sum(m / rho), sum(m), sum(m vx), sum(
 class ProfileRecorder:
     def __init__(self, folder, scene, decomp, parallel=None, resume=None, counters=()):
         """``counters``: the names of the simulation's counters (Simulation.counters);
-        those of IMPULSES get a dataset."""
+        those of RECORDED get a dataset."""
         c = scene.profiles
-        self.impulses = [k for k in IMPULSES if k in counters]
+        self.impulses = [k for k in RECORDED if k in counters]
         self.decomp = decomp
         self.path = os.path.join(folder, "profiles.h5")
         self.dxb = c.dx_m
@@ -107,8 +112,9 @@ class ProfileRecorder:
                 g.create_dataset(k, shape=(self.n_rec, self.nz), maxshape=(None, self.nz), chunks=(1, self.nz),
                                  dtype="f8", fillvalue=np.nan).attrs["units"] = unit
         for k in self.impulses:
-            h.create_dataset(f"impulse/{IMPULSES[k]}", shape=(self.n_rec,), maxshape=(None,),
-                             chunks=(min(self.n_rec, 1024),), dtype="f8", fillvalue=np.nan).attrs["units"] = "N s/m"
+            name, units = RECORDED[k]
+            h.create_dataset(name, shape=(self.n_rec,), maxshape=(None,), chunks=(min(self.n_rec, 1024),),
+                             dtype="f8", fillvalue=np.nan).attrs["units"] = units
 
     def _resume(self, count):
         """A restart: the records up to the checkpoint's ``count`` stay, later ones are blanked.
@@ -144,7 +150,7 @@ class ProfileRecorder:
 
     def _datasets(self, h):
         return (["time"] + list(FIELDS) + [f"vertical/{i}/{k}" for i in range(len(self.vx_at)) for k in ("u", "z_mean")]
-                + [f"impulse/{IMPULSES[k]}" for k in self.impulses if f"impulse/{IMPULSES[k]}" in h])
+                + [RECORDED[k][0] for k in self.impulses if RECORDED[k][0] in h])
 
     def _grow(self, h, rows):
         """Make room for ``rows`` records (all ranks call it when mpio: a collective)."""
@@ -231,11 +237,11 @@ class ProfileRecorder:
         self.count += 1
 
     def _write_rank0(self, h, r, t, vrows, counters):
-        """Record r's time, vertical profiles and wall impulses (rank 0's part)."""
+        """Record r's time, vertical profiles and recorded counters (rank 0's part)."""
         h["time"][r] = t
         for i, (u, z) in enumerate(vrows):
             h[f"vertical/{i}/u"][r, :] = u
             h[f"vertical/{i}/z_mean"][r, :] = z
         for k in self.impulses:
-            if f"impulse/{IMPULSES[k]}" in h:            # a file from before impulses has none
-                h[f"impulse/{IMPULSES[k]}"][r] = counters[k]
+            if RECORDED[k][0] in h:                      # a file from before the counter was recorded has none
+                h[RECORDED[k][0]][r] = counters[k]

@@ -47,7 +47,9 @@ def profiles(path):
     """A ``profiles.h5`` (mpisph.profiles), its valid records only: ``n``,
     ``time``, ``x`` (stations), ``scene``, every records x stations dataset
     the file has (depth, velocity, discharge, momentum, density, beta, ...;
-    older files lack the later ones), ``impulse`` ({wall: records}) and
+    older files lack the later ones), ``impulse`` ({wall: records}),
+    ``balance`` ({fluid_mass, injected_mass, left_mass, inlet_q, outlet_level,
+    outlet_q: records}, those the run had) and
     ``vertical`` ([{x, z, u, z_mean}] per vertical profile)."""
     with h5py.File(path, "r") as h:
         n = int(h.attrs["records"])
@@ -56,6 +58,7 @@ def profiles(path):
             if isinstance(ds, h5py.Dataset) and ds.ndim == 2:
                 out[k] = ds[:n]
         out["impulse"] = {k: h["impulse"][k][:n] for k in h["impulse"]} if "impulse" in h else {}
+        out["balance"] = {k: h["balance"][k][:n] for k in h["balance"]} if "balance" in h else {}
         out["vertical"] = []
         for key in sorted(h["vertical"], key=int) if "vertical" in h else []:
             g = h["vertical"][key]

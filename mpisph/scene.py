@@ -63,6 +63,7 @@ class Particles:
 @dataclass
 class Physics:
     gravity_m_s2: list = field(default_factory=lambda: [0.0, -9.81])  # gravity vector (x along the channel, y up)
+    slope: float = math.nan         # the bed slope S0 = tan(theta) of a channel drawn horizontal: sets gravity_m_s2 = 9.81 (sin theta, -cos theta) (give one of the two)
     alpha: float = bounded(0.01, 0)  # E4 artificial viscosity alpha (paper: 0.01)
     beta: float = bounded(0.0, 0)  # E4 artificial viscosity beta (paper: 0)
     gamma: float = bounded(7.0, 1)  # E3 Tait exponent
@@ -366,8 +367,30 @@ def from_dict(data, path="<scene>") -> Scene:
                                         f"allowed at top level: {', '.join(allowed)}")
     _validate_effects(scene.effects, path)
     _validate_effect_sections(data, scene.effects, path)        # needs the raw keys: a section given
+    _apply_slope(scene, data, path)
     validate(scene, path)
     return scene
+
+
+G = 9.81            # m/s^2: gravity's magnitude where physics.slope sets its direction
+SLOPE_RANGE = (-1.0, 1.0)       # physics.slope: beds up to 45 degrees either way
+
+
+def _apply_slope(scene, data, path):
+    """physics.slope given: gravity tilted to the bed, G (sin theta, -cos theta)
+    with tan(theta) = S0, for a channel drawn horizontal (x along the bed)."""
+    table = data.get("physics") or {}
+    if "slope" not in table:
+        return
+    s0 = scene.physics.slope
+    if "gravity_m_s2" in table:
+        raise SceneError(path, "physics.slope", "give physics.slope or physics.gravity_m_s2, not both: the slope "
+                                                "sets gravity's direction")
+    if not SLOPE_RANGE[0] <= s0 <= SLOPE_RANGE[1]:
+        raise SceneError(path, "physics.slope", f"must lie in [{SLOPE_RANGE[0]:g}, {SLOPE_RANGE[1]:g}] (S0 = "
+                                                f"tan(theta), a bed of up to 45 degrees; got {s0:g})")
+    theta = math.atan(s0)
+    scene.physics.gravity_m_s2 = [G * math.sin(theta), -G * math.cos(theta)]
 
 
 # what a scene misses when a section is given but its effect is not named
@@ -403,6 +426,12 @@ def _validate_file(scene, data, path):
             raise SceneError(path, effect, f"{effect!r} is in effects but the scene has no [{effect}] section: "
                                            f"add [{effect}] with {', '.join(keys)} or remove {effect!r} "
                                            f"from effects")
+        if effect == "inflow" and "discharge_series" in table:
+            if "discharge_m2s" in table:
+                raise SceneError(path, "inflow.discharge_series", "give inflow.discharge_m2s or "
+                                                                  "inflow.discharge_series, not both: the "
+                                                                  "hydrograph sets q at every time")
+            keys = tuple(k for k in keys if k != "discharge_m2s")
         for k in keys:
             if k not in table:
                 default = getattr(EFFECT_SECTIONS[effect][0](), k)

@@ -310,10 +310,13 @@ class Simulation:
         return [p for e in self.effects for p in e.parts()]
 
     def counters(self):
-        """Global counters of the effects (injected, left, ...)."""
+        """Global counters of the effects (injected, left, ...), and with an
+        inlet or an outlet the fluid's mass (kg/m) for the balance (collective)."""
         out = {}
         for e in self.effects:
             out.update(e.counters())
+        if "injected" in out or "left" in out:
+            out["fluid_mass_kg"] = float(self.decomp.sum([float(self.fluid.mass[:self.fluid.n_owned].sum())])[0])
         return out
 
     def fluid_with_pressure(self):

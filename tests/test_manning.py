@@ -187,6 +187,23 @@ def test_bed_drawn_with_a_slope_takes_the_stress_per_unit_bed_length(theta):
     assert abs(force_per_m / -tau - 1) < 0.01, force_per_m / -tau
 
 
+def test_a_bed_drawn_at_20_degrees_gives_the_force_of_tilted_gravity():
+    """The same water (1 m deep normal to the bed, 3 m/s along it) over a bed
+    drawn at 20 degrees and over a horizontal bed (the frame of tilted
+    gravity): the Manning force along the bed per metre of bed agrees within
+    1 % (the vertical-strip geometry of before was 1 - cos^(4/3)(20 deg) = 8 % low)."""
+    per_m = []
+    for theta in (0.0, 20.0):
+        s = inclined_lattice(theta, 1.0, 0.05, 3.0)
+        ax, ay, _, _, count, _ = run_bed(s, 0.02, 0.05)
+        th = math.radians(theta)
+        along = ax * math.cos(th) - ay * math.sin(th)
+        inner = (s["s"] > 3.0) & (s["s"] < 9.0)
+        per_m.append(float(np.sum(s["mass"][inner] * along[inner])) / 6.0)
+        assert count > 0
+    assert abs(per_m[1] / per_m[0] - 1) < 0.01, per_m
+
+
 def test_spray_above_the_surface_does_not_count_in_the_column():
     """Fast drops 0.5 m above a column (a gap of 5 dx) change nothing: the
     band's accelerations are bitwise those without them; counted in the

@@ -162,6 +162,20 @@ def test_manning_channel_with_wendland_at_designs_settings_two_ranks_equal_one_r
     assert_same(one, two)
 
 
+def test_a_river_reach_with_a_stage_a_subcritical_inlet_and_a_hydrograph_two_ranks_equal_one_rank(tmp_path):
+    """The subcritical reach (tests/rivers/reach_stage.toml) fed by a rising
+    hydrograph: its inlet (rank 0) follows the depth below it and its outlet
+    (rank 1) holds the level, each from sums over both ranks; the state
+    after 800 steps on 2 ranks equals 1 rank's, bitwise."""
+    scene = ROOT / "tests" / "rivers" / "reach_stage.toml"
+    opts = ("inflow.discharge_series=[[0.0,0.5],[1.0,0.7]]",)
+    one = state(tmp_path, 1, scene, 800, *opts)
+    two = state(tmp_path, 2, scene, 800, "rebalance_every=20", *opts)
+    assert two["n_owned"][-1].min() > 0
+    assert one["id"].max() + 1 - len(one["id"]) > 10       # water left through the stage
+    assert_same(one, two)
+
+
 def test_deferred_edits_two_ranks_equal_one_rank_with_fewer_builds(tmp_path):
     """time.defer_edits: the inflow adds and the outflow removes particles
     only at steps that rebuild the lists for another reason. With the four

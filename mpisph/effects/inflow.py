@@ -21,6 +21,25 @@ after every Runge-Kutta stage.  L_zone is at least the kernel support (the
 inlet buffer: the injected layers have no water upstream of them and would be
 pushed back by the pressure deficit otherwise), and ``inflow.controlled_zone_dx``
 dx when set (the paper's ~10 dx, needed in subcritical flow).
+
+Beyond the paper:
+
+- The subcritical inlet (``inflow.control = "subcritical"``).  In subcritical
+  flow the upstream end may set q only; the depth comes from downstream.  The
+  inlet then feeds the lowest n_active of its rows, all at U = q / (n_active dx),
+  and n_active follows the depth of the water just downstream of the
+  controlled zone (in [x_zone_end, x_zone_end + 2 support): d = count dx^2 /
+  2 support, exact sums): one row more when d / dx exceeds n_active by more
+  than HYSTERESIS, one fewer when it falls short by as much, never so few
+  that U would pass physics.max_speed_m_s, never more than the rows below
+  ``inflow.max_depth_m``.  It starts at ``inflow.depth_m``; an empty window
+  leaves it as it is.  The rows' densities are hydrostatic below the fed
+  depth, and the mass injected is summed as the particles go in.
+- A hydrograph (``inflow.discharge_series = [[t, q], ...]``): q(t) linear
+  between the rows and held beyond them, set at the start of every step by
+  :meth:`Inflow.set_discharge`.  With the supercritical inlet the rows' speeds
+  follow q and the depth stays; with the subcritical inlet the depth follows
+  the water downstream.
 """
 import math
 from dataclasses import dataclass, field
@@ -31,7 +50,27 @@ from ..jit import pjit, prange
 from ..kernels.integrate import tait_density
 from ..params import SceneError, bounded, number_list
 from .base import Effect
+from .outflow import zone_speeds
 from .registry import register
+
+
+def hydrograph(path, value):
+    """``inflow.discharge_series`` as (t, q) arrays: two or more [t, q] rows,
+    times rising, every q > 0; or SceneError."""
+    key = "inflow.discharge_series"
+    if not isinstance(value, list) or len(value) < 2 or not all(isinstance(r, list) and len(r) == 2 for r in value):
+        raise SceneError(path, key, f"must be two or more [t s, q m^2/s] rows (got {value!r})")
+    try:
+        t, q = (np.array([float(r[k]) for r in value]) for k in (0, 1))
+    except (TypeError, ValueError):
+        raise SceneError(path, key, f"every entry must be a number (got {value!r})") from None
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise SceneError(path, key, f"every entry must be finite (got {value!r})")
+    if not np.all(np.diff(t) > 0):
+        raise SceneError(path, key, f"the times must rise from row to row (got {list(t)})")
+    if not np.all(q > 0):
+        raise SceneError(path, key, f"every q must be > 0 (got {list(q)})")
+    return t, q
 
 
 @dataclass
@@ -42,6 +81,13 @@ class InflowParams:
     bed_y_m: float = 0.0            # inflow: y of the bed wall at the inlet
     controlled_zone_dx: float = bounded(10.0, 0)  # inflow: length of the controlled-velocity zone in dx (0: inlet buffer only)
     row_speeds_m_s: list = field(default_factory=list)  # inflow: a velocity profile, one speed per row from the bed up, scaled to carry the discharge ([]: uniform)
+    control: str = "supercritical"  # inflow: "supercritical" (the paper's: depth and velocity set at the inlet) or "subcritical" (q only; the depth follows the water downstream, starting at depth_m)
+    max_depth_m: float = bounded(0.0, 0, note=", 0 meaning up to the domain's top")  # inflow: the subcritical inlet's deepest feed
+    discharge_series: list = field(default_factory=list)  # inflow: a hydrograph [[t s, q m^2/s], ...], times rising, q > 0, linear between rows (replaces discharge_m2s)
+
+
+CONTROLS = ("supercritical", "subcritical")
+HYSTERESIS = 0.6        # rows: how far the depth downstream must stray before the subcritical inlet follows
 
 
 @pjit
@@ -65,12 +111,13 @@ class Inflow(Effect):
     name = "inflow"
     Params = InflowParams
     # the schedule: row r's k-th particle is due at t_base[r] + (k - k_base[r]) dx / u[r]
-    state_same = ("counts", "u_rows", "t_base_rows", "k_base_rows")
+    state_same = ("counts", "u_rows", "t_base_rows", "k_base_rows", "n_active", "mass_in")
 
     @classmethod
     def check(cls, scene, path):
         """The inlet's depth and profile, its place, and the speed it needs against physics.max_speed_m_s."""
         p, d, c = scene.particles, scene.domain, scene.inflow
+        cls._check_control(scene, path)
         if c.depth_m < 0.5 * p.dx_m:
             raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
         rows = max(1, int(round(c.depth_m / p.dx_m)))
@@ -86,45 +133,79 @@ class Inflow(Effect):
         # what the inlet can deliver: rows of round(depth/dx) particles carrying q
         layers = rows
         shape = c.row_speeds_m_s or [1.0]
-        u = c.discharge_m2s / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
+        q_top = max(hydrograph(path, c.discharge_series)[1]) if c.discharge_series else c.discharge_m2s
+        u = q_top / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
         if u > scene.physics.max_speed_m_s:
             raise SceneError(path, "inflow.discharge_m2s",
-                             f"q = {c.discharge_m2s} m^2/s through {layers} layers of dx = {p.dx_m} m "
+                             f"q = {q_top} m^2/s through {layers} layers of dx = {p.dx_m} m "
                              f"(inflow.depth_m = {c.depth_m}) needs an inflow velocity of {u:.3g} m/s, above "
                              f"physics.max_speed_m_s = {scene.physics.max_speed_m_s} (which sets the sound speed); "
                              f"raise physics.max_speed_m_s to at least {u:.3g} or inflow.depth_m to at least "
-                             f"{c.discharge_m2s / scene.physics.max_speed_m_s:.3g} m")
+                             f"{q_top / scene.physics.max_speed_m_s:.3g} m")
         full = (min(scene.outflow.x_m, d.x_max_m) - c.x_m) * c.depth_m / p.dx_m ** 2
         if not full <= 1e9:
             raise SceneError(path, "inflow.depth_m", f"the channel full at the inflow depth holds {full:.3g} particles "
                                                      f"(more than 1e9): shorten the channel or coarsen particles.dx_m")
+
+    @classmethod
+    def _check_control(cls, scene, path):
+        """The inlet's control, the hydrograph, and the keys that go with them."""
+        c = scene.inflow
+        if c.control not in CONTROLS:
+            raise SceneError(path, "inflow.control", f"unknown {c.control!r}; allowed: {', '.join(CONTROLS)}")
+        if c.discharge_series:
+            t, q = hydrograph(path, c.discharge_series)
+            c.discharge_m2s = float(np.interp(0.0, t, q))       # the q the inlet starts with
+        if c.control == "subcritical":
+            if c.row_speeds_m_s:
+                raise SceneError(path, "inflow.row_speeds_m_s", "the subcritical inlet feeds its rows at one speed "
+                                                                "(the depth it feeds changes): remove "
+                                                                "row_speeds_m_s or set inflow.control = "
+                                                                "'supercritical'")
+            if c.max_depth_m and c.max_depth_m < c.depth_m:
+                raise SceneError(path, "inflow.max_depth_m", f"must be at least inflow.depth_m = {c.depth_m:g} "
+                                                             f"(got {c.max_depth_m:g})")
+        elif c.max_depth_m:
+            raise SceneError(path, "inflow.max_depth_m", "is read only by the subcritical inlet "
+                                                         "(inflow.control = 'subcritical')")
 
     def __init__(self, scene):
         super().__init__(scene)
         c = scene.inflow
         dx = scene.particles.dx_m
         self.dx = dx
-        self.n_layer = max(1, int(round(c.depth_m / dx)))
+        self.subcritical = c.control == "subcritical"
+        self.n_active = max(1, int(round(c.depth_m / dx)))      # rows fed now (all of them, supercritical)
+        top = c.max_depth_m or scene.domain.y_max_m - c.bed_y_m - dx
+        self.n_layer = max(self.n_active, int(math.floor(top / dx))) if self.subcritical else self.n_active
         shape = np.array(c.row_speeds_m_s, float) if c.row_speeds_m_s else np.ones(self.n_layer)
-        self.u_rows = list(shape * c.discharge_m2s / (dx * shape.sum()))
+        self.u_rows = list(shape * c.discharge_m2s / (dx * shape[:self.n_active].sum()))
+        self.series = hydrograph(scene.path, c.discharge_series) if c.discharge_series else None
         self.x_in = c.x_m
         self.x_zone_end = self.x_in + max(scene.support, c.controlled_zone_dx * dx)
-        rho0, gamma = scene.particles.rho0_kg_m3, scene.physics.gamma
-        b = scene.tait_b
+        self.window = (self.x_zone_end, self.x_zone_end + 2 * scene.support)
+        self.u_max = scene.physics.max_speed_m_s
         self.y = c.bed_y_m + dx * (np.arange(self.n_layer) + 1.0)
-        surface = c.bed_y_m + dx * (self.n_layer + 0.5)
-        g = abs(scene.physics.gravity_m_s2[1])
-        self.rho = np.array([tait_density(rho0 * g * (surface - y), rho0, b, gamma) for y in self.y])
-        self.mass = self.rho * dx * dx
+        self._set_densities()
+        self.mass_in = 0.0          # mass injected so far (kg/m; summed as it goes in: subcritical)
         self.first_id = None        # set by the simulation: the number of initial particles
         self.counts = [0] * self.n_layer        # particles injected so far, per row (same on every rank)
         self.t_base_rows = [0.0] * self.n_layer
         self.k_base_rows = [0] * self.n_layer
 
+    def _set_densities(self):
+        """Hydrostatic densities and masses of the rows, below the surface of the rows fed."""
+        sc, dx = self.scene, self.dx
+        rho0, gamma, b = sc.particles.rho0_kg_m3, sc.physics.gamma, sc.tait_b
+        surface = sc.inflow.bed_y_m + dx * (self.n_active + 0.5)
+        g = abs(sc.physics.gravity_m_s2[1])
+        self.rho = np.array([tait_density(rho0 * g * max(surface - y, 0.0), rho0, b, gamma) for y in self.y])
+        self.mass = self.rho * dx * dx
+
     @property
     def u(self):
-        """The mean inflow velocity q / (n_layer dx)."""
-        return float(np.mean(self.u_rows))
+        """The mean inflow velocity q / (n_active dx)."""
+        return float(np.mean(self.u_rows[:self.n_active]))
 
     @property
     def layers(self):
@@ -135,7 +216,7 @@ class Inflow(Effect):
         self.first_id = sim.n_global
 
     def discharge_m2s(self):
-        return self.dx * float(np.sum(self.u_rows))
+        return self.dx * float(np.sum(self.u_rows[:self.n_active]))
 
     def set_discharge(self, q, t):
         """Change the unit discharge to q from time t on (the same rows and
@@ -146,12 +227,37 @@ class Inflow(Effect):
         dx downstream of the inlet: rows stay exactly dx apart across the
         change.  Call it between steps, with t the stepper's time, on every rank.
         """
-        scale = q / self.discharge_m2s()
+        self._retime([u * q / self.discharge_m2s() for u in self.u_rows], self.n_active, t)
+
+    def _retime(self, u_new, n_active, t):
+        """Rows at the speeds ``u_new`` with the lowest ``n_active`` fed, from
+        time t: rows fed before and after are re-based as in set_discharge, a
+        row fed anew has its first particle due now."""
         for r in range(self.n_layer):
-            last_x = self._x(r, self.counts[r] - 1, t)
-            self.u_rows[r] *= scale
-            self.t_base_rows[r] = t + max(0.0, self.x_in + self.dx - last_x) / self.u_rows[r]
+            if r < min(n_active, self.n_active) and self.counts[r] > 0:
+                last_x = self._x(r, self.counts[r] - 1, t)
+                self.t_base_rows[r] = t + max(0.0, self.x_in + self.dx - last_x) / u_new[r]
+            elif r < n_active:
+                self.t_base_rows[r] = t
             self.k_base_rows[r] = self.counts[r]
+            self.u_rows[r] = u_new[r]
+        if n_active != self.n_active:
+            self.n_active = n_active
+            self._set_densities()
+
+    def _follow(self, stepper):
+        """The subcritical inlet: feed the depth held just downstream of the
+        controlled zone (module docstring), at the speed that carries q."""
+        f = stepper.fluid
+        count = stepper.decomp.sum([zone_speeds(f.n_owned, *self.window, f.x, f.vx)[0]])[0]
+        if count == 0:
+            return
+        rows = count * self.dx / (self.window[1] - self.window[0])      # the depth there, in dx
+        want = self.n_active + int(rows > self.n_active + HYSTERESIS) - int(rows < self.n_active - HYSTERESIS)
+        q = self.discharge_m2s()
+        want = int(min(max(want, 1, int(math.ceil(q / (self.u_max * self.dx) - 1e-9))), self.n_layer))
+        if want != self.n_active:
+            self._retime([q / (want * self.dx)] * self.n_layer, want, stepper.t)
 
     def _x(self, r, k, t):
         """Where row r's k-th particle is at time t."""
@@ -159,7 +265,9 @@ class Inflow(Effect):
         return self.x_in + u * (t - (self.t_base_rows[r] + (k - self.k_base_rows[r]) * (self.dx / u)))
 
     def _due(self, r, t):
-        """How many particles of row r are due by time t."""
+        """How many particles of row r are due by time t (none more where it is not fed)."""
+        if r >= self.n_active:
+            return self.counts[r]
         if t <= 0 and self.counts[r] > 0:
             return self.counts[r]
         if t <= 0:
@@ -168,10 +276,16 @@ class Inflow(Effect):
         return self.k_base_rows[r] + int(math.floor((t - self.t_base_rows[r]) / period * (1 + 1e-12))) + 1
 
     def begin_step(self, stepper):
+        t = stepper.t
+        if self.series is not None:
+            q = float(np.interp(t, *self.series))
+            if q != self.discharge_m2s():
+                self.set_discharge(q, t)
+        if self.subcritical:
+            self._follow(stepper)
         if not stepper.editing:        # time.defer_edits: the particles due wait for the next build
             return
         f, d = stepper.fluid, stepper.decomp
-        t = stepper.t
         due = [self._due(r, t) for r in range(self.n_layer)]
         mine = bool(d.owns(np.array([self.x_in]))[0])
         while any(self.counts[r] < due[r] for r in range(self.n_layer)):
@@ -186,18 +300,26 @@ class Inflow(Effect):
                                 self.mass[idx].copy()], self.first_id + k * self.n_layer + idx)
             for r in rows:
                 self.counts[r] += 1
+                self.mass_in += float(self.mass[r])
 
     def constrain(self, ctx):
         f = ctx.fluid
         impose_velocity(f.n_owned, self.x_zone_end, np.array(self.u_rows), self.first_id, f.id, f.x, f.vx, f.vy)
 
     def counters(self):
-        return {"injected": int(sum(self.counts)),
-                "injected_mass_kg": float(sum(c * m for c, m in zip(self.counts, self.mass)))}
+        mass = self.mass_in if self.subcritical else float(sum(c * m for c, m in zip(self.counts, self.mass)))
+        out = {"injected": int(sum(self.counts)), "injected_mass_kg": mass}
+        if self.subcritical or self.series is not None:
+            out.update(inlet_q_m2s=self.discharge_m2s(), inlet_rows=self.n_active)
+        return out
 
     def set_state(self, same, summed):
         if "layers" in same:           # a checkpoint of the uniform schedule, before the rows had their own
             n = self.n_layer
             same = dict(counts=[int(same["layers"])] * n, u_rows=[float(same["u"])] * n,
                         t_base_rows=[float(same["t_base"])] * n, k_base_rows=[int(same["k_base"])] * n)
+        same.setdefault("n_active", self.n_active)      # a checkpoint from before the subcritical inlet
+        same.setdefault("mass_in", self.mass_in)
         super().set_state(same, summed)
+        if self.subcritical:
+            self._set_densities()
