@@ -328,6 +328,7 @@ LADDER = (
     Rung("L02_w15", "wendland_c2", 1.5, 0.2001, -4.29, -3.19, 0.072),
     Rung("L014_g15", "gaussian", 1.5, 0.14, -2.62, -2.17, 0.303),
     Rung("L014_w20", "wendland_c2", 2, 0.14, -2.63, -1.84, 0.207),
+    Rung("L01_w20", "wendland_c2", 2, 0.0997, -1.45, -0.96, 0.576),
     Rung("M4L", "gaussian", 1.5, 0.0683, -2.01, -1.34, 5.584),
 )
 # the default error in n accepted: the bar the flagship channels are held to (n within 3 %, issue 45) and the

@@ -11,6 +11,8 @@ import dataclasses
 import math
 from dataclasses import field
 
+import numpy as np
+
 
 class SceneError(Exception):
     """A scene file that cannot be used: names the file, the key and what is allowed."""
@@ -55,3 +57,18 @@ def number_list(path, key, value, length):
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
         raise SceneError(path, key, f"must be a list of {length} finite numbers (got {value!r})")
     return [float(v) for v in value]
+
+
+def pair_table(path, key, value, names):
+    """``value`` (a TOML list of [a, b] rows, two or more) as two arrays of
+    finite floats, or SceneError naming ``key``; ``names`` ("t s", "q m^2/s")
+    describe a row in the message."""
+    if not isinstance(value, list) or len(value) < 2 or not all(isinstance(r, list) and len(r) == 2 for r in value):
+        raise SceneError(path, key, f"must be two or more [{names[0]}, {names[1]}] rows (got {value!r})")
+    try:
+        a, b = (np.array([float(r[k]) for r in value]) for k in (0, 1))
+    except (TypeError, ValueError):
+        raise SceneError(path, key, f"every entry must be a number (got {value!r})") from None
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise SceneError(path, key, f"every entry must be finite (got {value!r})")
+    return a, b

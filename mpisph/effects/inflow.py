@@ -48,7 +48,7 @@ import numpy as np
 
 from ..jit import pjit, prange
 from ..kernels.integrate import tait_density
-from ..params import SceneError, bounded, number_list
+from ..params import SceneError, bounded, number_list, pair_table
 from .base import Effect
 from .outflow import zone_speeds
 from .registry import register
@@ -58,14 +58,7 @@ def hydrograph(path, value):
     """``inflow.discharge_series`` as (t, q) arrays: two or more [t, q] rows,
     times rising, every q > 0; or SceneError."""
     key = "inflow.discharge_series"
-    if not isinstance(value, list) or len(value) < 2 or not all(isinstance(r, list) and len(r) == 2 for r in value):
-        raise SceneError(path, key, f"must be two or more [t s, q m^2/s] rows (got {value!r})")
-    try:
-        t, q = (np.array([float(r[k]) for r in value]) for k in (0, 1))
-    except (TypeError, ValueError):
-        raise SceneError(path, key, f"every entry must be a number (got {value!r})") from None
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
-        raise SceneError(path, key, f"every entry must be finite (got {value!r})")
+    t, q = pair_table(path, key, value, ("t s", "q m^2/s"))
     if not np.all(np.diff(t) > 0):
         raise SceneError(path, key, f"the times must rise from row to row (got {list(t)})")
     if not np.all(q > 0):

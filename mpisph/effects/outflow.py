@@ -45,7 +45,7 @@ import math
 
 from ..jit import jit, pjit, prange
 from ..kernels.integrate import tait_density
-from ..params import SceneError, bounded
+from ..params import SceneError, bounded, pair_table
 from .base import Effect
 from .registry import register
 
@@ -107,15 +107,7 @@ def rating_table(path, value, bed_y):
     """``outflow.rating_curve`` as (q, level) arrays: two or more [q, level]
     rows, q >= 0 and both rising, every level above the bed; or SceneError."""
     key = "outflow.rating_curve"
-    rows = value if isinstance(value, list) else None
-    if not rows or len(rows) < 2 or not all(isinstance(r, list) and len(r) == 2 for r in rows):
-        raise SceneError(path, key, f"must be two or more [q m^2/s, level m] rows (got {value!r})")
-    try:
-        q, level = (np.array([float(r[k]) for r in rows]) for k in (0, 1))
-    except (TypeError, ValueError):
-        raise SceneError(path, key, f"every entry must be a number (got {value!r})") from None
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(level))):
-        raise SceneError(path, key, f"every entry must be finite (got {value!r})")
+    q, level = pair_table(path, key, value, ("q m^2/s", "level m"))
     if q[0] < 0 or not (np.all(np.diff(q) > 0) and np.all(np.diff(level) > 0)):
         raise SceneError(path, key, f"q (>= 0) and the level must both rise from row to row: a rating curve is "
                                     f"monotone (got {value!r})")

@@ -12,15 +12,15 @@ The cases (their settings and readings fixed here before they ran):
   normal depth, run to 600 s.  Read over 30-270 m as the mean of the last
   60 s: depth against the normal depth, n by E8 against 0.03.
 * ``backwater_m1``: the same channel with the outlet holding 1.5 times the
-  normal depth (stage "level").  Its depth over 30 m to 10 m above the
-  control, the last 60 s, against gradually varied flow integrated upstream
+  normal depth (stage "level"), run to 1800 s.  Its depth over 30 m to 10 m
+  above the control, the last 270 s (M1_WINDOW_S), against gradually varied flow integrated upstream
   from the control (mpisph.channel.normal_depth_profile, RK4, x falling).
 * ``hydraulic_jump``: a horizontal 40 m channel on the Manning bed
   (n = 0.012), fed supercritical at 0.2 m and Froude 3 (q = 0.840), its
   outlet holding the level that puts the jump at 15 m by gradually varied
   flow (H3 downstream from the inlet, H2 upstream from the control) and
-  the momentum balance (Belanger).  Starts with the water at the sequent
-  depth below 15 m; run to 50 s, read over the last 20 s: the toe (the
+  the momentum balance (Belanger).  Starts with the inflow's supercritical
+  sheet above 15 m and the water at the outlet's level below; run to 50 s, read over the last 20 s: the toe (the
   first station past 2 m deeper than the mean of h1 and h2 predicted), h1
   over 1-3 m above the toe, h2 over 6 h2 +- 0.5 m below it; the ratio h2/h1
   against Belanger's for the h1 read, the toe's drift, the toe against
@@ -63,7 +63,13 @@ SUB = dict(q=3.0, n=0.03, slope=0.002, length=300.0, ratio=0.75, end=600.0)
 JUMP = dict(h1=0.2, froude=3.0, n=0.012, length=40.0, toe=15.0, dx=0.05, end=50.0)
 FLOOD = dict(q_base=1.0, q_peak=3.0, n=0.03, slope=0.005, length=200.0, rise=800.0, end=1800.0,
              stations=(20.0, 170.0))
+# the backwater case fills some 280 m^2 more than it starts with, and sloshes with the period of a basin
+# closed at one end, 4 L / sqrt(g H) = 270 s at 2 m: it runs to 1800 s and is read over the last 270 s
+M1_END_S, M1_WINDOW_S = 1800.0, 270.0
 CASES = ("subcritical_uniform", "backwater_m1", "hydraulic_jump", "flood_wave")
+# the sound-speed ladder on subcritical_uniform: physics.max_speed_m_s (c_s = 10 x it) by the old rule,
+# 1.3 V, and at twice design's V + sqrt(g H); design's own is subcritical_uniform
+SOUND = {"subcritical_cs13v": lambda v, c: 1.3 * v, "subcritical_cs2x": lambda v, c: 2.0 * (v + c)}
 COLUMNS = ("case", "quantity", "reference", "simulated", "error_pct", "wall_h")
 
 
@@ -164,6 +170,13 @@ manning_n = {j['n']:g}
 segments = [[-0.5, 0.0, {L + 1:g}, 0.0]]
 
 [[fluid]]
+x_min_m = {0.5 * dx:g}
+x_max_m = {j['toe']:g}
+y_min_m = {0.5 * dx:g}
+y_max_m = {0.5 * dx + rows * dx:.6g}
+vx_m_s = {q / (rows * dx):.4g}
+
+[[fluid]]
 x_min_m = {j['toe']:g}
 x_max_m = {x_c:g}
 y_min_m = {0.5 * dx:g}
@@ -213,7 +226,8 @@ def scene_texts():
     s, f = SUB, FLOOD
     sub = design_text(s["q"], s["n"], s["slope"], s["length"], s["end"], s["ratio"])
     h = normal_depth(s["q"], s["n"], s["slope"])
-    m1 = renamed(with_settings(sub, ["outflow.stage='level'", f"outflow.level_m={1.5 * h:.6g}"],
+    m1 = renamed(with_settings(sub, ["outflow.stage='level'", f"outflow.level_m={1.5 * h:.6g}",
+                                     f"time.end_s={M1_END_S:g}", f"checkpoint.interval_s={M1_END_S / 8:g}"],
                                "scripts/bench/rivers.py"), "backwater_m1")
     # the flood channel is designed at its peak (dx from the peak's depth), then fed the hydrograph
     flood = design_text(f["q_peak"], f["n"], f["slope"], f["length"], f["end"], 1.0)
@@ -231,8 +245,13 @@ def scene_texts():
     import tomli_w
     head = "".join(line + "\n" for line in flood.splitlines() if line.startswith("#"))
     flood = head + "# then fed the triangular hydrograph inflow.discharge_series from its base flow\n" + tomli_w.dumps(d)
-    sub = renamed(sub, "subcritical_uniform")
-    return {"subcritical_uniform": sub, "backwater_m1": m1, "hydraulic_jump": jump_text(), "flood_wave": flood}
+    out = {"subcritical_uniform": renamed(sub, "subcritical_uniform"), "backwater_m1": m1,
+           "hydraulic_jump": jump_text(), "flood_wave": flood}
+    v = s["q"] / h
+    for name, rule in SOUND.items():
+        out[name] = renamed(with_settings(sub, [f"physics.max_speed_m_s={rule(v, math.sqrt(G * h)):.4g}"],
+                                          "scripts/bench/rivers.py"), name)
+    return out
 
 
 def renamed(text, name):
@@ -267,7 +286,7 @@ def run(only, code):
                HYDRA_LAUNCHER="fork")
     if code:
         env["PYTHONPATH"] = str(Path(code).resolve())
-    for name in CASES:
+    for name in CASES + tuple(SOUND):
         if only and name not in only:
             continue
         cmd = [str(ROOT / ".venv" / "bin" / "mpiexec"), "-n", "2", python(), "-m", "mpi4py", "-m", "mpisph", "run",
@@ -302,7 +321,7 @@ def read_backwater(name, d):
     s = SUB
     sc = d["scene"]
     t1 = float(d["time"][-1])
-    tab = station_table(d, (t1 - 60.0, t1))[0]
+    tab = station_table(d, (t1 - M1_WINDOW_S, t1))[0]
     x_c = sc["outflow"]["x_m"] - sc["outflow"]["buffer_m"]
     level = sc["outflow"]["level_m"]
     x = tab["x_m"]
@@ -372,6 +391,36 @@ def read_flood(name, d):
             ("mass_balance_max_relative", 0.0, closure)], None
 
 
+def read_sound(csv_path):
+    """The sound-speed ladder: c_s, the depth and n errors, the spread of the
+    time-mean station density over the reach (max - min, per cent of rho0),
+    and the wall time, for design's c_s and the SOUND variants."""
+    rows = []
+    for name in ("subcritical_cs13v", "subcritical_uniform", "subcritical_cs2x"):
+        if not (OUT / f"{name}.wall").exists():
+            continue
+        d = read(OUT / name / "profiles.h5")
+        values, tab = read_subcritical(name, d)
+        t1 = float(d["time"][-1])
+        rec = d["time"] >= t1 - 60.0 - 1e-9
+        x = d["x"]
+        sel = (x >= 0.1 * SUB["length"]) & (x < 0.9 * SUB["length"])
+        rho = np.nanmean(d["density"][rec][:, sel], 0)
+        sc = d["scene"]
+        c_s = sc["physics"]["sound_speed_factor"] * sc["physics"]["max_speed_m_s"]
+        (_, h_ref, h), (_, n_ref, n), _ = values
+        rows.append(dict(case=name, c_s_m_s=f"{c_s:.4g}", depth_err_pct=f"{pct(h, h_ref):+.2f}",
+                         n_err_pct=f"{pct(n, n_ref):+.2f}",
+                         density_spread_pct=f"{100 * (np.nanmax(rho) - np.nanmin(rho)) / 1000.0:.3f}",
+                         wall_h=f"{wall_h(name):.3f}"))
+        print(rows[-1])
+    if csv_path and rows:
+        with open(csv_path, "w", newline="") as fh:
+            w = csv.DictWriter(fh, list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+
+
 READERS = {"subcritical_uniform": read_subcritical, "backwater_m1": read_backwater, "hydraulic_jump": read_jump,
            "flood_wave": read_flood}
 
@@ -379,7 +428,7 @@ READERS = {"subcritical_uniform": read_subcritical, "backwater_m1": read_backwat
 def read_all(csv_path, png_dir):
     rows = []
     for name in CASES:
-        if not (OUT / name / "profiles.h5").exists():
+        if not (OUT / f"{name}.wall").exists():
             continue
         d = read(OUT / name / "profiles.h5")
         values, tab = READERS[name](name, d)
@@ -429,7 +478,8 @@ def draw(name, d, tab, path):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("what", choices=("design", "run", "read"))
-    ap.add_argument("--only", nargs="+", choices=CASES)
+    ap.add_argument("--only", nargs="+", choices=CASES + tuple(SOUND))
+    ap.add_argument("--sound-csv", help="write the sound-speed ladder's table here (read)")
     ap.add_argument("--code", metavar="DIR", help="run the mpisph package of this checkout (a frozen worktree)")
     ap.add_argument("--csv", help="write the table here (read)")
     ap.add_argument("--png-dir", help="draw one figure per case here (read)")
@@ -440,6 +490,7 @@ def main(argv=None):
         run(a.only, a.code)
     else:
         read_all(a.csv, a.png_dir)
+        read_sound(a.sound_csv)
     return 0
 
 
