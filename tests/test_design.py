@@ -261,3 +261,27 @@ def test_a_designed_channel_runs(tmp_path, model):
     import json
     marker = json.loads((tmp_path / "run" / "run.json").read_text())
     assert marker["status"] == "stopped" and marker["step"] == 30
+
+
+def test_design_writes_a_subcritical_channel_with_its_controls(tmp_path):
+    """A subcritical target (Froude 0.54) gets the subcritical inlet, an
+    outlet holding the normal depth in a buffer, the channel full from the
+    start, and a sound speed of 10 (V + sqrt(g H)); the summary no longer
+    speaks of a free overfall.  The scene loads."""
+    import tomllib
+    path = tmp_path / "river.toml"
+    r = cli(["design", "--discharge", 5, "--manning", 0.03, "--slope", 0.002, "--scene-kind", "channel",
+             "--scene-length", 300, "--write-scene", path])
+    assert r.returncode == 0, r.stderr
+    assert "overfall" not in r.stdout and 'outflow.stage = "normal"' in flat(r.stdout)
+    d = tomllib.loads(path.read_text())
+    h = cal.normal_depth(5, 0.03, 0.002)
+    assert d["inflow"]["control"] == "subcritical" and d["outflow"]["stage"] == "normal"
+    assert d["outflow"]["buffer_m"] > 0 and d["fluid"]
+    v = 5 / h
+    assert d["physics"]["max_speed_m_s"] == pytest.approx(v + (9.81 * h) ** 0.5, rel=1e-3)
+    load(path)
+    steep = cli(["design", "--discharge", 20, "--manning", 0.02, "--slope", 0.01, "--scene-kind", "channel",
+                 "--write-scene", tmp_path / "steep.toml"])
+    s = tomllib.loads((tmp_path / "steep.toml").read_text())
+    assert steep.returncode == 0 and "control" not in s["inflow"] and "stage" not in s["outflow"]

@@ -8,7 +8,9 @@ The cases (their settings and readings fixed here before they ran):
 
 * ``subcritical_uniform``: ``mpisph design --discharge 3 --manning 0.03 --slope 0.002``
   (normal depth 1.52 m, Froude 0.51), a 300 m channel that starts full to
-  0.75 of the normal depth, the subcritical inlet and the outlet holding the
+  --inflow-depth-ratio 0.6 of the normal depth (two rows of dx = 0.41 m: 0.82 m,
+  46 % below it; 0.75 gave three rows, 19 % below, short of the issue's
+  20 %), the subcritical inlet and the outlet holding the
   normal depth, run to 600 s.  Read over 30-270 m as the mean of the last
   60 s: depth against the normal depth, n by E8 against 0.03.
 * ``backwater_m1``: the same channel with the outlet holding 1.5 times the
@@ -59,16 +61,20 @@ from mpisph.scene import with_settings  # noqa: E402
 
 OUT = ROOT / "runs" / "rivers"
 G = 9.81
-SUB = dict(q=3.0, n=0.03, slope=0.002, length=300.0, ratio=0.75, end=600.0)
+SUB = dict(q=3.0, n=0.03, slope=0.002, length=300.0, ratio=0.6, end=600.0)
 JUMP = dict(h1=0.2, froude=3.0, n=0.012, length=40.0, toe=15.0, dx=0.05, end=50.0)
+FLOOD_WINDOW_S = (500.0, 1100.0)
 FLOOD = dict(q_base=1.0, q_peak=3.0, n=0.03, slope=0.005, length=200.0, rise=800.0, end=1800.0,
              stations=(20.0, 170.0))
 # the backwater case fills some 280 m^2 more than it starts with, and sloshes with the period of a basin
 # closed at one end, 4 L / sqrt(g H) = 270 s at 2 m: it runs to 1800 s and is read over the last 270 s
 M1_END_S, M1_WINDOW_S = 1800.0, 270.0
 CASES = ("subcritical_uniform", "backwater_m1", "hydraulic_jump", "flood_wave")
-# the sound-speed ladder on subcritical_uniform: physics.max_speed_m_s (c_s = 10 x it) by the old rule,
-# 1.3 V, and at twice design's V + sqrt(g H); design's own is subcritical_uniform
+# the sound-speed ladder: subcritical_uniform started at 0.75 of its normal depth (three rows, so that
+# the inlet's speed stays under 1.3 V) with physics.max_speed_m_s (c_s = 10 x it) by the old rule, 1.3 V,
+# by design's, V + sqrt(g H) (subcritical_csdesign: the first run of subcritical_uniform, at 0.75, kept),
+# and at twice design's
+SOUND_RATIO = 0.75
 SOUND = {"subcritical_cs13v": lambda v, c: 1.3 * v, "subcritical_cs2x": lambda v, c: 2.0 * (v + c)}
 COLUMNS = ("case", "quantity", "reference", "simulated", "error_pct", "wall_h")
 
@@ -248,8 +254,9 @@ def scene_texts():
     out = {"subcritical_uniform": renamed(sub, "subcritical_uniform"), "backwater_m1": m1,
            "hydraulic_jump": jump_text(), "flood_wave": flood}
     v = s["q"] / h
+    start = design_text(s["q"], s["n"], s["slope"], s["length"], s["end"], SOUND_RATIO)
     for name, rule in SOUND.items():
-        out[name] = renamed(with_settings(sub, [f"physics.max_speed_m_s={rule(v, math.sqrt(G * h)):.4g}"],
+        out[name] = renamed(with_settings(start, [f"physics.max_speed_m_s={rule(v, math.sqrt(G * h)):.4g}"],
                                           "scripts/bench/rivers.py"), name)
     return out
 
@@ -360,26 +367,32 @@ def read_jump(name, d):
             ("toe_position_m", j["toe"], toe), ("h1_m", j["h1"], h1), ("h2_m", h2p, h2)], tab
 
 
-def peak_time(t, q):
-    """The midpoint of the times where q crosses 90 % of its peak, rising and falling (linear between records)."""
-    top = np.nanmax(q)
-    above = np.flatnonzero(q >= 0.9 * top)
-    a, b = above[0], above[-1]
-
-    def cross(i, j):
-        return t[i] + (0.9 * top - q[i]) * (t[j] - t[i]) / (q[j] - q[i])
-    return 0.5 * (cross(a - 1, a) + cross(b, b + 1)), top
+def apex(t, q, window):
+    """(time, q) of the apex of the two lines meeting there fitted to q(t)
+    over ``window`` by least squares (the apex on a 0.5 s grid)."""
+    w = (t >= window[0]) & (t <= window[1])
+    best = None
+    for ta in np.arange(window[0] + 50.0, window[1] - 50.0, 0.5):
+        a = np.c_[np.ones(w.sum()), np.minimum(t[w] - ta, 0.0), np.maximum(t[w] - ta, 0.0)]
+        c = np.linalg.lstsq(a, q[w], rcond=None)[0]
+        r = float(np.sum((a @ c - q[w]) ** 2))
+        if best is None or r < best[0]:
+            best = (r, float(ta), float(c[0]))
+    return best[1], best[2]
 
 
 def read_flood(name, d):
+    """The flood wave.  The reading fixed before the run (the midpoint of the
+    90 % crossings of each station's q) failed: a station's q jumps by
+    0.75 m^2/s from record to record.  Read after the run instead (docs/rivers.md):
+    q averaged over 20 m around each station, the apex of a triangle fitted
+    over FLOOD_WINDOW_S."""
     f = FLOOD
-    x = d["x"]
-    t = d["time"]
+    x, t = d["x"], d["time"]
     out = []
     for xs in f["stations"]:
-        k = int(np.argmin(np.abs(x - xs)))
-        qs = np.convolve(d["discharge"][:, k], np.ones(5) / 5, mode="same")      # 5 records
-        out.append(peak_time(t, qs))
+        sel = (x >= xs - 10.0) & (x < xs + 10.0)
+        out.append(apex(t, np.nanmean(d["discharge"][:, sel], 1), FLOOD_WINDOW_S))
     (t_a, q_a), (t_b, q_b) = out
     h = normal_depth(f["q_peak"], f["n"], f["slope"])
     c_ref = 5.0 / 3.0 * f["q_peak"] / h
@@ -388,7 +401,7 @@ def read_flood(name, d):
     closure = float(np.max(np.abs(residual - residual[0])) / residual[0])
     dist = f["stations"][1] - f["stations"][0]
     return [("peak_celerity_m_s", c_ref, dist / (t_b - t_a)), ("peak_q_downstream_over_upstream", 1.0, q_b / q_a),
-            ("mass_balance_max_relative", 0.0, closure)], None
+            ("peak_q_upstream_m2s", f["q_peak"], q_a), ("mass_balance_max_relative", 0.0, closure)], None
 
 
 def read_sound(csv_path):
@@ -396,7 +409,7 @@ def read_sound(csv_path):
     time-mean station density over the reach (max - min, per cent of rho0),
     and the wall time, for design's c_s and the SOUND variants."""
     rows = []
-    for name in ("subcritical_cs13v", "subcritical_uniform", "subcritical_cs2x"):
+    for name in ("subcritical_cs13v", "subcritical_csdesign", "subcritical_cs2x"):
         if not (OUT / f"{name}.wall").exists():
             continue
         d = read(OUT / name / "profiles.h5")
@@ -446,6 +459,15 @@ def read_all(csv_path, png_dir):
             w.writerows(rows)
 
 
+def bin5(x, v, width=5.0):
+    """Means of v in bins of ``width`` m along x (the stations' 0.5 m alias the particle spacing)."""
+    k = np.floor(x / width).astype(int)
+    ok = np.isfinite(v)
+    n = np.bincount(k[ok])
+    keep = n > 0
+    return ((np.arange(len(n)) + 0.5) * width)[keep], (np.bincount(k[ok], v[ok]) / np.maximum(n, 1))[keep]
+
+
 def draw(name, d, tab, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -461,7 +483,8 @@ def draw(name, d, tab, path):
         ax.set_xlabel("t (s)")
         ax.set_ylabel("q (m$^2$/s)")
     else:
-        ax.plot(tab["x_m"], tab["depth_m"], label="SPH depth (time mean)")
+        xb, hb = bin5(tab["x_m"], tab["depth_m"])
+        ax.plot(xb, hb, label="SPH depth (time mean, 5 m bins)")
         if "gvf_m" in tab:
             ax.plot(tab["x_m"], tab["gvf_m"], "k--", label="GVF from the control")
         if name == "subcritical_uniform":
