@@ -264,7 +264,16 @@ class Simulation:
         self._t_run0 = st.t            # this call's start: the ETA counts its own progress only (a restart)
         self._builds_run0 = st.rebuilds
         return dict(wall0=wall0, printed=wall0, checkpointed=wall0, steps0=st.step_count, psteps=0.0,
-                    next_ck=(st.t + self.checkpoint_every_s) if self.checkpoint_every_s > 0 else math.inf)
+                    next_ck=self._next_checkpoint_time(st.t))
+
+    def _next_checkpoint_time(self, t):
+        """The first multiple of checkpoint.interval_s after t: the same times
+        in a run and in its restart, whose checkpoints (each forces a list
+        rebuild, as a restart does) then fall at the same steps."""
+        every = self.checkpoint_every_s
+        if not every > 0:
+            return math.inf
+        return every * (math.floor(t / every * (1 + 1e-12)) + 1)
 
     def _checkpoint_if_due(self, clock, tick, now):
         """A checkpoint when one is due (simulated time, steps, wall clock, a
@@ -280,8 +289,7 @@ class Simulation:
         if due and st.t < self.scene.time.end_s * (1 - 1e-12):
             self._checkpoint()
             clock["checkpointed"] = time.perf_counter()
-            while clock["next_ck"] <= st.t * (1 + 1e-12):
-                clock["next_ck"] += self.checkpoint_every_s
+            clock["next_ck"] = self._next_checkpoint_time(st.t)
         if stop or by_steps:
             self.stopped = "signal" if stop else "steps"
             return True

@@ -357,19 +357,20 @@ def test_restart_equals_the_run_that_went_through_for_every_integrator_and_preci
     assert_same_run(whole, part)
 
 
-def test_a_river_restart_across_the_stage_equals_the_run_that_went_through(tmp_path):
+def test_a_river_restart_across_the_stage_and_a_hydrograph_is_bitwise(tmp_path):
     """The subcritical reach (tests/rivers/reach_stage.toml: the subcritical
-    inlet, the outlet holding a level) on 2 ranks with the float64 pair
-    loop: stopped at step 400 and restarted, it ends with the particles and
-    counters of the run that went through, to the relative 1e-10 of
-    assert_same_run (the same particles by id).  Not bitwise, as no restart
-    here is; with the float32 pair loop the buffer's speed, a mean of speeds
-    rounded to 1e-6 m/s, turns those last bits into 1e-6 m/s steps, and the
-    runs part by about 1e-6 m (docs/rivers.md)."""
+    inlet, the outlet holding a level) fed by a rising hydrograph, on 2 ranks
+    with checkpoints every 0.5 s: stopped at step 400 and restarted, it ends
+    with the particles of the run that went through, bitwise (array_equal),
+    and the same counters.  The restart's checkpoints fall at the same times
+    as the through run's (multiples of checkpoint.interval_s), so the lists
+    are rebuilt at the same steps; before, they fell at the restart's time
+    plus the interval, and the runs parted by 1.3 mm at the inlet."""
     import tomli_w
     import tomllib
     d = tomllib.loads((ROOT / "tests" / "rivers" / "reach_stage.toml").read_text())
-    d["particles"]["pair_float"] = "float64"
+    del d["inflow"]["discharge_m2s"]
+    d["inflow"]["discharge_series"] = [[0.0, 0.5], [1.5, 0.7]]
     d["time"]["end_s"] = 1.5
     d["checkpoint"]["interval_s"] = 0.5
     d["output"]["snapshot_interval_s"] = 0.5
@@ -382,11 +383,10 @@ def test_a_river_restart_across_the_stage_equals_the_run_that_went_through(tmp_p
         assert r.returncode == 0, r.stdout + r.stderr
     _, _, a = last_snapshot(whole)
     _, _, b = last_snapshot(part)
-    assert np.array_equal(a["id"], b["id"])
-    for k in ("x", "y", "vx", "vy", "rho"):
-        assert np.allclose(a[k], b[k], rtol=1e-10, atol=1e-10 * np.abs(a[k]).max()), k
+    for k in ("id", "x", "y", "vx", "vy", "rho"):
+        assert np.array_equal(a[k], b[k]), (k, np.abs(a[k] - b[k]).max())
     fa = json.loads((whole / "run.json").read_text())["final"]
     fb = json.loads((part / "run.json").read_text())["final"]
-    for k in ("injected", "left", "n", "mass", "inlet_rows"):
-        assert fa[k] == pytest.approx(fb[k], rel=1e-12), k
+    for k in ("injected", "left", "n", "inlet_rows", "inlet_q_m2s"):
+        assert fa[k] == fb[k], k
     assert fa["left"] > 0 and fa["injected"] > 0
