@@ -125,8 +125,9 @@ def reach():
 
 def test_the_stage_holds_its_level_in_a_subcritical_reach(reach):
     """The water just upstream of the buffer (15-19 m) stands within 2 % of
-    the level held, as a mean over the last 2 s, having started 25 % below
-    it (a free outlet draws it down instead, towards critical depth 0.29 m)."""
+    the level held, as a mean over 16-18 s, having started 25 % below it (a
+    free outlet draws it down instead, towards critical depth 0.29 m).  Over
+    25-45 s the mean is 5.7 % low (docs/rivers.md, against a weir)."""
     sc, rows = reach
     assert np.mean(rows[0]["depth"][15:19]) < 0.47
     last = [r for r in rows if r["t"] > sc.time.end_s - 2.0 - 1e-9]
