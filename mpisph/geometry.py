@@ -128,15 +128,23 @@ def clear_wall_layer(x, y, walls, segments, gap, r0):
 def crossed_walls(x, y, segments, tol=0.0):
     """Indices of particles on the wrong side of a wall segment.
 
-    A particle counts as beyond a segment when its projection falls on the
-    segment and its signed distance along the fluid-side normal is below
-    ``-tol``.
+    A particle counts as beyond a wall when, of the segments, the one
+    nearest to it is one whose span its projection falls on and it lies
+    more than ``tol`` behind that segment's fluid-side normal.  The nearest
+    segment decides, so water beside a block (a weir: three segments) is
+    not behind the block's far face.
     """
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    near = np.full(len(x), np.inf)
     bad = np.zeros(len(x), bool)
     for x0, y0, x1, y1 in segments:
         dxs, dys = x1 - x0, y1 - y0
         length = np.hypot(dxs, dys)
         t = ((x - x0) * dxs + (y - y0) * dys) / length ** 2
         dist = ((x - x0) * (-dys) + (y - y0) * dxs) / length
-        bad |= (t >= 0) & (t <= 1) & (dist < -tol)
+        tc = np.clip(t, 0.0, 1.0)
+        gap = np.hypot(x - (x0 + tc * dxs), y - (y0 + tc * dys))      # to the segment itself
+        closer = gap < near
+        near = np.where(closer, gap, near)
+        bad = np.where(closer, (t >= 0) & (t <= 1) & (dist < -tol), bad)
     return np.flatnonzero(bad)

@@ -205,3 +205,15 @@ def test_gradually_varied_flow_integrated_upstream_from_a_control_matches_the_cl
     assert ok.all() and np.all(np.diff(h) > 0)   # deeper upstream
     x_closed = 200.0 - (horizontal_bed_x(h_control, q, n) - horizontal_bed_x(h, q, n))
     assert np.abs(x_closed - x).max() < 1e-6
+
+
+def test_the_wall_guard_sees_a_weir_block_from_both_sides():
+    """A weir block (three segments on the bed): water upstream and
+    downstream of it is not beyond a wall, a particle inside it under the
+    crest is (mpisph.geometry.crossed_walls: the nearest segment decides)."""
+    from mpisph.geometry import crossed_walls
+    segments = [[-0.5, 0.0, 21.0, 0.0], [19.5, 0.0, 19.5, 0.227], [19.5, 0.227, 19.7, 0.227],
+                [19.7, 0.227, 19.7, 0.0]]
+    x = np.array([1.0, 19.3, 19.45, 19.9, 20.3, 19.6])
+    y = np.array([0.1, 0.15, 0.05, 0.1, 0.02, 0.18])
+    assert list(crossed_walls(x, y, segments, tol=0.03)) == [5]

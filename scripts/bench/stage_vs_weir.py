@@ -6,9 +6,7 @@
 tests/rivers/reach_stage.toml run to 45 s on one rank: with its stage buffer
 ("gate"), or with a free outlet behind a weir block of crest height P
 (three wall segments, 0.2 m long; P = 0.2268 m holds 0.6 m at q = 0.5 by
-q = Cd (2/3) sqrt(2 g) H^1.5 with Rehbock's Cd = 0.611 + 0.08 H / P).  The
-blow-up guard's wall test is off for the weir: it flags the water on the
-block's far side.  Prints the depth over 14-18 m every 5 s and its mean
+q = Cd (2/3) sqrt(2 g) H^1.5 with Rehbock's Cd = 0.611 + 0.08 H / P).  Prints the depth over 14-18 m every 5 s and its mean
 over 25-45 s.
 """
 import sys
@@ -27,7 +25,6 @@ if mode == "weir":
     sc.outflow.stage = "free"; sc.outflow.buffer_m = 0.0; sc.outflow.x_m = 20.4
     sc.walls.segments = [[-0.5, 0.0, 21.0, 0.0], [19.5, 0.0, 19.5, P], [19.5, P, 19.7, P], [19.7, P, 19.7, 0.0]]
     sc.fluid[0].x_max_m = 19.4
-    sc.guard.wall_tolerance_dx = 1e9
 sim = Simulation(sc, SlabDecomposition.factory(world()), None, log=None)
 f = sim.fluid
 rows = []
