@@ -431,9 +431,8 @@ def warmup():
     from .kernels.sample import kernel_sums           # probes and gauges (outputs: not in the run above)
     z = np.zeros(1)
     kernel_sums(z, z, z, z, z, np.zeros((3, 1)), 1.0, 0, 3.0, np.zeros((1, 4)))
-    from .effects.outflow import hold_buffer, hold_stage, zone_speeds     # the outlet's buffer and stage
-    hold_buffer(1, 0.0, 1.0, z, z, z, z, z, z)
-    hold_stage(1, 0.0, 1.0, 0.5, z, z, z, z, z, z, 1000.0, 9.81, 1.0e5, 7.0)
+    from .effects.outflow import hold_buffer, zone_speeds     # the outlet's buffer and stage
+    hold_buffer(1, 0.0, 1.0, 0.5, z, z, z, z, z, z, z, 1000.0, 9.81, 1.0e5, 7.0)
     zone_speeds(1, 0.0, 1.0, z, z)
     from .jit import mark_warm
     mark_warm()

@@ -236,9 +236,9 @@ def scene_body(d, kind="periodic", length_m=None, name=None, end_s=None, h_over_
 def _medium_lines(d, periodic, x0, x1, v_max, h_over_dx, kernel, sound_speed_factor, friction_count, manning,
                   top_m):
     """[domain] (its top at ``top_m``), [particles], [physics] and [walls] of a designed scene."""
+    from .scene import gravity_of_slope
     dx = d["dx"]
-    theta = math.atan(d["slope"])
-    gx, gy = 9.81 * math.sin(theta), -9.81 * math.cos(theta)
+    gx, gy = gravity_of_slope(d["slope"])
     return [
         "[domain]",
         f"x_min_m = {x0:g}", f"x_max_m = {x1:g}", f"y_min_m = {-2 * dx:g}", f"y_max_m = {top_m:.4g}",
@@ -479,10 +479,9 @@ def _check_args(a):
 def outflow_buffer(a, d, st):
     """The outlet buffer of a designed channel (m): --outflow-buffer, or by
     default OUTFLOW_BUFFER_SUPPORTS kernel supports of the scene's kernel."""
-    from .kernels.smoothing import KERNELS, SUPPORT_OVER_H
     if a.outflow_buffer is not None:
         return a.outflow_buffer
-    return OUTFLOW_BUFFER_SUPPORTS * SUPPORT_OVER_H[KERNELS[st["kernel"]]] * st["h_over_dx"] * d["dx"]
+    return OUTFLOW_BUFFER_SUPPORTS * support_of(st["kernel"], st["h_over_dx"], d["dx"])
 
 
 def _row_speeds(a, d):

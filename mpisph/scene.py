@@ -389,8 +389,13 @@ def _apply_slope(scene, data, path):
     if not SLOPE_RANGE[0] <= s0 <= SLOPE_RANGE[1]:
         raise SceneError(path, "physics.slope", f"must lie in [{SLOPE_RANGE[0]:g}, {SLOPE_RANGE[1]:g}] (S0 = "
                                                 f"tan(theta), a bed of up to 45 degrees; got {s0:g})")
+    scene.physics.gravity_m_s2 = gravity_of_slope(s0)
+
+
+def gravity_of_slope(s0):
+    """G (sin theta, -cos theta) with tan(theta) = S0: gravity for a channel drawn horizontal."""
     theta = math.atan(s0)
-    scene.physics.gravity_m_s2 = [G * math.sin(theta), -G * math.cos(theta)]
+    return [G * math.sin(theta), -G * math.cos(theta)]
 
 
 # what a scene misses when a section is given but its effect is not named

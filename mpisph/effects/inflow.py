@@ -110,7 +110,7 @@ class Inflow(Effect):
     def check(cls, scene, path):
         """The inlet's depth and profile, its place, and the speed it needs against physics.max_speed_m_s."""
         p, d, c = scene.particles, scene.domain, scene.inflow
-        cls._check_control(scene, path)
+        q_top = cls._check_control(scene, path)
         if c.depth_m < 0.5 * p.dx_m:
             raise SceneError(path, "inflow.depth_m", f"must be at least dx/2 = {p.dx_m / 2} (got {c.depth_m})")
         rows = max(1, int(round(c.depth_m / p.dx_m)))
@@ -126,7 +126,6 @@ class Inflow(Effect):
         # what the inlet can deliver: rows of round(depth/dx) particles carrying q
         layers = rows
         shape = c.row_speeds_m_s or [1.0]
-        q_top = max(hydrograph(path, c.discharge_series)[1]) if c.discharge_series else c.discharge_m2s
         u = q_top / (layers * p.dx_m) * max(shape) / (sum(shape) / len(shape))
         if u > scene.physics.max_speed_m_s:
             raise SceneError(path, "inflow.discharge_m2s",
@@ -142,13 +141,16 @@ class Inflow(Effect):
 
     @classmethod
     def _check_control(cls, scene, path):
-        """The inlet's control, the hydrograph, and the keys that go with them."""
+        """The inlet's control, the hydrograph, and the keys that go with
+        them; the largest q the inlet will carry."""
         c = scene.inflow
         if c.control not in CONTROLS:
             raise SceneError(path, "inflow.control", f"unknown {c.control!r}; allowed: {', '.join(CONTROLS)}")
+        q_top = c.discharge_m2s
         if c.discharge_series:
             t, q = hydrograph(path, c.discharge_series)
             c.discharge_m2s = float(np.interp(0.0, t, q))       # the q the inlet starts with
+            q_top = float(q.max())
         if c.control == "subcritical":
             if c.row_speeds_m_s:
                 raise SceneError(path, "inflow.row_speeds_m_s", "the subcritical inlet feeds its rows at one speed "
@@ -161,6 +163,7 @@ class Inflow(Effect):
         elif c.max_depth_m:
             raise SceneError(path, "inflow.max_depth_m", "is read only by the subcritical inlet "
                                                          "(inflow.control = 'subcritical')")
+        return q_top
 
     def __init__(self, scene):
         super().__init__(scene)

@@ -37,12 +37,12 @@ the depth of the water in the zone upstream of it: the table
 its ends ("rating"), or ``outflow.bed_y_m`` plus Manning's normal depth
 (q n / S0^(1/2))^(3/5) of the scene's walls.manning_n and slope ("normal").
 """
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-import math
-
+from ..calibration import normal_depth
 from ..jit import jit, pjit, prange
 from ..kernels.integrate import tait_density
 from ..params import SceneError, bounded, pair_table
@@ -82,25 +82,16 @@ def zone_speeds(n, x_lo, x_hi, x, vx):
 
 
 @pjit
-def hold_buffer(n, x_start, u, x, vx, vy, rho, vx_n, rho_n):
+def hold_buffer(n, x_start, u, level, x, y, vx, vy, rho, vx_n, rho_n, rho0, g, b, gamma):
     """Particles at x >= x_start move at u along the bed (at their step-start
-    vx where u is NaN: no water upstream yet) with their step-start rho."""
+    vx where u is NaN: no water upstream yet) with their step-start rho, or
+    where ``level`` is not NaN (a stage) with the hydrostatic density (E3) of
+    a column whose surface is at ``level`` (rho0 above it)."""
     for i in prange(n):
         if x[i] >= x_start:
             vx[i] = u if u == u else vx_n[i]
             vy[i] = 0.0
-            rho[i] = rho_n[i]
-
-
-@pjit
-def hold_stage(n, x_start, u, level, x, y, vx, vy, rho, vx_n, rho0, g, b, gamma):
-    """hold_buffer with the hydrostatic density of a column whose surface is
-    at ``level`` in place of the step-start density (rho0 above it)."""
-    for i in prange(n):
-        if x[i] >= x_start:
-            vx[i] = u if u == u else vx_n[i]
-            vy[i] = 0.0
-            rho[i] = tait_density(rho0 * g * max(level - y[i], 0.0), rho0, b, gamma)
+            rho[i] = tait_density(rho0 * g * max(level - y[i], 0.0), rho0, b, gamma) if level == level else rho_n[i]
 
 
 def rating_table(path, value, bed_y):
@@ -186,7 +177,7 @@ class Outflow(Effect):
         self.rho0, self.tait = scene.particles.rho0_kg_m3, (scene.tait_b, scene.physics.gamma)
         self.g_normal = abs(scene.physics.gravity_m_s2[1])
         self.area = scene.particles.dx_m ** 2
-        self.level = float("nan")          # this step's level (m), set in begin_step (state: none, as u_buffer)
+        self.level = float("nan")          # this step's level (m; NaN: no stage), set in begin_step (state: none, as u_buffer)
         self.q_arriving = float("nan")     # and the discharge it was read for (m^2/s)
         self.x_out = scene.outflow.x_m
         self.buffer = scene.outflow.buffer_m > 0
@@ -226,18 +217,14 @@ class Outflow(Effect):
             return o.level_m
         if self.stage == "rating":
             return float(np.interp(q, *self.rating))
-        s0 = bed_slope(self.scene)
-        return o.bed_y_m + (max(q, 0.0) * self.scene.walls.manning_n / math.sqrt(s0)) ** 0.6
+        return o.bed_y_m + normal_depth(max(q, 0.0), self.scene.walls.manning_n, bed_slope(self.scene))     # E8
 
     def constrain(self, ctx):
         if not self.buffer:
             return
         f = ctx.fluid
-        if self.stage == "free":
-            hold_buffer(f.n_owned, self.x_buffer, self.u_buffer, f.x, f.vx, f.vy, f.rho, f.vx_n, f.rho_n)
-        else:
-            hold_stage(f.n_owned, self.x_buffer, self.u_buffer, self.level, f.x, f.y, f.vx, f.vy, f.rho, f.vx_n,
-                       self.rho0, self.g_normal, *self.tait)
+        hold_buffer(f.n_owned, self.x_buffer, self.u_buffer, self.level, f.x, f.y, f.vx, f.vy, f.rho, f.vx_n,
+                    f.rho_n, self.rho0, self.g_normal, *self.tait)
 
     def counters(self):
         stage = {} if self.stage == "free" else {"outlet_level_m": self.level, "outlet_q_m2s": self.q_arriving}
